@@ -1,0 +1,110 @@
+r"""Axis-angle (lecture slides "Other representations - Axis angle").
+
+Euler's rotation theorem: every rotation is a rotation by an angle
+:math:`\phi` about an axis :math:`\mathbf{v}`.  The pair is not unique:
+:math:`(\mathbf{v}, \phi) \sim (-\mathbf{v}, -\phi) \sim (\mathbf{v}, \phi + 2\pi)`,
+and at :math:`\phi = 0` every axis describes the identity.
+
+Glossary of argument names
+--------------------------
+axis : array_like, shape (..., 3)
+    rotation axis; normalised for you, must not be zero.
+angle : array_like, shape (...)
+    radians.
+R : array_like, shape (..., 3, 3)
+    rotation matrix.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ._arrays import ROTATION_ATOL, as_angles, as_vector, nonzero_norm
+
+__all__ = ["matrix_from_axis_angle", "axis_angle_from_matrix"]
+
+
+def matrix_from_axis_angle(axis, angle) -> np.ndarray:
+    r"""Rodrigues' formula (lecture slide "Axis angle").
+
+    .. math::
+        R = \cos\phi\, \mathbf{1} + (1 - \cos\phi)\, \mathbf{v}\mathbf{v}^T
+            + \sin\phi\, \mathbf{v}^\wedge
+
+    ``1 - cos(phi)`` is evaluated as ``2 sin^2(phi / 2)``, which keeps full
+    relative accuracy for small angles.
+
+    Parameters
+    ----------
+    axis : array_like, shape (..., 3)
+        Non-zero; normalised for you.
+    angle : array_like, shape (...)
+        Radians, broadcast against ``axis[..., 0]``.
+
+    Returns
+    -------
+    R : ndarray, shape (..., 3, 3)
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from orientlab import matrix_from_axis_angle, rot_y
+    >>> np.allclose(matrix_from_axis_angle([0, 1, 0], 0.7), rot_y(0.7))
+    True
+    """
+    axis = as_vector(axis, "axis")
+    angle = as_angles(angle, "angle")
+    v = axis / nonzero_norm(axis, "axis", "axis")[..., None]
+    shape = np.broadcast_shapes(v.shape[:-1], angle.shape)
+    v = np.broadcast_to(v, shape + (3,))
+    c = np.cos(angle)
+    s = np.sin(angle)
+    k = 2.0 * np.sin(0.5 * angle) ** 2  # 1 - cos(angle)
+    R = k[..., None, None] * v[..., :, None] * v[..., None, :]
+    for i in range(3):
+        R[..., i, i] += c
+    sv = s[..., None] * v
+    R[..., 0, 1] -= sv[..., 2]
+    R[..., 0, 2] += sv[..., 1]
+    R[..., 1, 0] += sv[..., 2]
+    R[..., 1, 2] -= sv[..., 0]
+    R[..., 2, 0] -= sv[..., 1]
+    R[..., 2, 1] += sv[..., 0]
+    return R
+
+
+def axis_angle_from_matrix(R, atol: float = ROTATION_ATOL):
+    r"""Axis and angle of a rotation matrix, the inverse of Rodrigues' formula.
+
+    Computed through the quaternion (Markley's method, then
+    :math:`\phi = 2\operatorname{atan2}(\|\mathbf{q}\|, q_0)`), which stays
+    accurate at :math:`\phi = 0` and at exactly :math:`\phi = \pi`, where the
+    textbook :math:`\arccos((\operatorname{tr}R - 1)/2)` and
+    :math:`(R - R^T)^\vee / (2\sin\phi)` both lose all precision.
+
+    Parameters
+    ----------
+    R : array_like, shape (..., 3, 3)
+        Rotation matrices (checked: orthonormal within ``atol``, det = +1).
+    atol : float
+        Tolerance of the rotation check.
+
+    Returns
+    -------
+    axis : ndarray, shape (..., 3)
+        Unit axis; ``[1, 0, 0]`` for the identity.  At angle pi, ``axis`` and
+        ``-axis`` are the same rotation; the first non-zero component is positive.
+    angle : ndarray, shape (...)
+        In [0, pi].
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from orientlab import axis_angle_from_matrix, rot_z
+    >>> axis, angle = axis_angle_from_matrix(rot_z(-0.5))
+    >>> np.allclose(axis, [0, 0, -1]), round(float(angle), 12)
+    (True, 0.5)
+    """
+    from .quaternion import axis_angle_from_quat, quat_from_matrix
+
+    return axis_angle_from_quat(quat_from_matrix(R, atol))

@@ -1,0 +1,487 @@
+r"""Unit quaternions (lecture slides "Other representations - Unit quaternions").
+
+A quaternion :math:`q = q_0 + q_1 i + q_2 j + q_3 k` with
+:math:`i^2 = j^2 = k^2 = ijk = -1` is stored **scalar-first** as
+``[q0, q1, q2, q3]``.  SciPy, ROS and Eigen's storage put the scalar last:
+convert with :func:`quat_to_xyzw` / :func:`quat_from_xyzw`.
+
+A unit quaternion ``q_ab`` and the matrix ``R_ab = matrix_from_quat(q_ab)`` are
+the same rotation; points map as :math:`p^a = q_{ab}\, p^b\, q_{ab}^*`
+(the lecture's slide writes ``p^b = q_ab p^a q_ab*``, which contradicts
+``x^a = R_ab x^b``; see notebook 06).  ``q`` and ``-q`` are the same rotation
+(the double cover).
+
+Glossary of argument names
+--------------------------
+p, q : array_like, shape (..., 4)
+    quaternions, scalar first.
+R : array_like, shape (..., 3, 3)
+    a rotation matrix.
+x : array_like, shape (..., 3)
+    a point or vector.
+axis : array_like, shape (..., 3)
+    a rotation axis (normalised for you; must not be zero).
+angle : array_like, shape (...)
+    radians.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ._arrays import (
+    ROTATION_ATOL,
+    as_angles,
+    as_quat,
+    as_rotation_matrix,
+    as_vector,
+    nonzero_norm,
+)
+
+__all__ = [
+    "quat_multiply",
+    "quat_conjugate",
+    "quat_inverse",
+    "quat_norm",
+    "quat_normalize",
+    "quat_rotate",
+    "matrix_from_quat",
+    "quat_from_matrix",
+    "quat_from_axis_angle",
+    "axis_angle_from_quat",
+    "quat_to_xyzw",
+    "quat_from_xyzw",
+    "canonical_quat",
+]
+
+
+def quat_multiply(p, q) -> np.ndarray:
+    r"""Hamilton product :math:`p q` (16 multiplications, 12 additions).
+
+    .. math::
+        p q = \bigl(p_0 q_0 - \mathbf{p}\cdot\mathbf{q},\;
+              p_0 \mathbf{q} + q_0 \mathbf{p} + \mathbf{p} \times \mathbf{q}\bigr)
+
+    With ``q_ac = quat_multiply(q_ab, q_bc)`` the composition follows the same
+    index rule as ``R_ac = R_ab R_bc``.
+
+    Parameters
+    ----------
+    p, q : array_like, shape (..., 4)
+        Scalar-first quaternions, broadcast against each other.
+
+    Returns
+    -------
+    ndarray, shape (..., 4)
+
+    Examples
+    --------
+    >>> from orientlab import quat_multiply
+    >>> i, j = [0, 1, 0, 0], [0, 0, 1, 0]
+    >>> quat_multiply(i, j)        # i j = k
+    array([0., 0., 0., 1.])
+    """
+    p = as_quat(p, "p")
+    q = as_quat(q, "q")
+    p0, p1, p2, p3 = p[..., 0], p[..., 1], p[..., 2], p[..., 3]
+    q0, q1, q2, q3 = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
+    out = np.empty(np.broadcast_shapes(p.shape, q.shape))
+    out[..., 0] = p0 * q0 - p1 * q1 - p2 * q2 - p3 * q3
+    out[..., 1] = p0 * q1 + p1 * q0 + p2 * q3 - p3 * q2
+    out[..., 2] = p0 * q2 - p1 * q3 + p2 * q0 + p3 * q1
+    out[..., 3] = p0 * q3 + p1 * q2 - p2 * q1 + p3 * q0
+    return out
+
+
+def quat_conjugate(q) -> np.ndarray:
+    r"""Conjugate :math:`q^* = q_0 - q_1 i - q_2 j - q_3 k`.
+
+    For a unit quaternion the conjugate is the inverse rotation.
+
+    Parameters
+    ----------
+    q : array_like, shape (..., 4)
+
+    Returns
+    -------
+    ndarray, shape (..., 4)
+
+    Examples
+    --------
+    >>> from orientlab import quat_conjugate
+    >>> quat_conjugate([1.0, 2.0, 3.0, 4.0])
+    array([ 1., -2., -3., -4.])
+    """
+    q = as_quat(q)
+    out = -q
+    out[..., 0] = q[..., 0]
+    return out
+
+
+def quat_norm(q) -> np.ndarray:
+    r"""Norm :math:`\|q\| = \sqrt{q_0^2 + q_1^2 + q_2^2 + q_3^2}`.
+
+    Parameters
+    ----------
+    q : array_like, shape (..., 4)
+
+    Returns
+    -------
+    ndarray, shape (...)
+
+    Examples
+    --------
+    >>> from orientlab import quat_norm
+    >>> float(quat_norm([1.0, 1.0, 1.0, 1.0]))
+    2.0
+    """
+    q = as_quat(q)
+    return np.sqrt(np.einsum("...i,...i->...", q, q))
+
+
+def quat_normalize(q) -> np.ndarray:
+    r"""Unit quaternion :math:`q / \|q\|` (the lecture's "normalization").
+
+    Parameters
+    ----------
+    q : array_like, shape (..., 4)
+        Must not be zero.
+
+    Returns
+    -------
+    ndarray, shape (..., 4)
+
+    Raises
+    ------
+    ValueError
+        For a zero quaternion.
+
+    Examples
+    --------
+    >>> from orientlab import quat_normalize
+    >>> quat_normalize([2.0, 0.0, 0.0, 0.0])
+    array([1., 0., 0., 0.])
+    """
+    q = as_quat(q)
+    return q / nonzero_norm(q, "q", "quaternion")[..., None]
+
+
+def quat_inverse(q) -> np.ndarray:
+    r"""Inverse :math:`q^{-1} = q^* / \|q\|^2` (equal to :math:`q^*` for a unit quaternion).
+
+    Parameters
+    ----------
+    q : array_like, shape (..., 4)
+        Must not be zero.
+
+    Returns
+    -------
+    ndarray, shape (..., 4)
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from orientlab import quat_inverse, quat_multiply
+    >>> q = np.array([1.0, 2.0, -1.0, 0.5])
+    >>> np.allclose(quat_multiply(q, quat_inverse(q)), [1, 0, 0, 0])
+    True
+    """
+    q = as_quat(q)
+    n = nonzero_norm(q, "q", "quaternion")
+    out = quat_conjugate(q)
+    out /= (n * n)[..., None]
+    return out
+
+
+def _cross(a, b):
+    """Cross product over the last axis, written out (np.cross is slow on batches)."""
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    return a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0
+
+
+def quat_rotate(q, x) -> np.ndarray:
+    r"""Rotate points: the vector part of :math:`q\, p\, q^*` with :math:`p = 0 + x i + y j + z k`.
+
+    Evaluated as :math:`x + q_0 t + \mathbf{q} \times t`, :math:`t = 2\,\mathbf{q} \times x`
+    (the same result as ``matrix_from_quat(q) @ x``, with 15 multiplications).
+    ``q`` is normalised first.
+
+    Parameters
+    ----------
+    q : array_like, shape (..., 4)
+        Non-zero quaternion ``q_ab``.
+    x : array_like, shape (..., 3)
+        Points in frame b, broadcast against ``q``.
+
+    Returns
+    -------
+    ndarray, shape (..., 3)
+        The points in frame a.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from orientlab import quat_rotate
+    >>> q = [np.cos(np.pi / 4), 0, 0, np.sin(np.pi / 4)]       # 90 deg about z
+    >>> np.allclose(quat_rotate(q, [1.0, 0.0, 0.0]), [0, 1, 0])
+    True
+    """
+    q = quat_normalize(q)
+    x = as_vector(x, "x")
+    w, v = q[..., 0], q[..., 1:]
+    t0, t1, t2 = _cross(v, x)
+    t = np.stack([t0 + t0, t1 + t1, t2 + t2], axis=-1)
+    c0, c1, c2 = _cross(v, t)
+    out = np.empty(np.broadcast_shapes(x.shape, t.shape))
+    out[..., 0] = x[..., 0] + w * t[..., 0] + c0
+    out[..., 1] = x[..., 1] + w * t[..., 1] + c1
+    out[..., 2] = x[..., 2] + w * t[..., 2] + c2
+    return out
+
+
+def matrix_from_quat(q) -> np.ndarray:
+    r"""Rotation matrix of a quaternion (lecture slide "Unit quaternions", indices fixed).
+
+    .. math::
+        R = \begin{bmatrix}
+        1 - 2(q_2^2 + q_3^2) & 2(q_1 q_2 - q_0 q_3) & 2(q_1 q_3 + q_0 q_2) \\
+        2(q_1 q_2 + q_0 q_3) & 1 - 2(q_1^2 + q_3^2) & 2(q_2 q_3 - q_0 q_1) \\
+        2(q_1 q_3 - q_0 q_2) & 2(q_2 q_3 + q_0 q_1) & 1 - 2(q_1^2 + q_2^2)
+        \end{bmatrix}
+
+    The slide writes the same matrix with indices 1..4 (``q1`` the scalar).
+    A non-unit ``q`` is treated as ``q / |q|`` (every 2 becomes ``2 / |q|^2``).
+
+    Parameters
+    ----------
+    q : array_like, shape (..., 4)
+        Non-zero, scalar-first.
+
+    Returns
+    -------
+    R : ndarray, shape (..., 3, 3)
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from orientlab import matrix_from_quat, rot_z
+    >>> q = [np.cos(0.15), 0, 0, np.sin(0.15)]
+    >>> np.allclose(matrix_from_quat(q), rot_z(0.3))
+    True
+    """
+    q = as_quat(q)
+    n2 = np.einsum("...i,...i->...", q, q)
+    if (n2 < 1e-300).any():
+        raise ValueError("q has zero length: a zero quaternion does not define a rotation")
+    qt = np.moveaxis(q, -1, 0)
+    w, x, y, z = qt[0], qt[1], qt[2], qt[3]
+    s = 2.0 / n2
+    x2, y2, z2 = x * s, y * s, z * s
+    xx, yy, zz = x * x2, y * y2, z * z2
+    xy, xz, yz = x * y2, x * z2, y * z2
+    wx, wy, wz = w * x2, w * y2, w * z2
+    R = np.empty(q.shape[:-1] + (3, 3))
+    np.subtract(1.0, yy + zz, out=R[..., 0, 0])
+    np.subtract(xy, wz, out=R[..., 0, 1])
+    np.add(xz, wy, out=R[..., 0, 2])
+    np.add(xy, wz, out=R[..., 1, 0])
+    np.subtract(1.0, xx + zz, out=R[..., 1, 1])
+    np.subtract(yz, wx, out=R[..., 1, 2])
+    np.subtract(xz, wy, out=R[..., 2, 0])
+    np.add(yz, wx, out=R[..., 2, 1])
+    np.subtract(1.0, xx + yy, out=R[..., 2, 2])
+    return R
+
+
+def canonical_quat(q) -> np.ndarray:
+    """The sign of ``q`` with ``q0 > 0``; at ``q0 = 0`` the first non-zero component is positive.
+
+    ``q`` and ``-q`` are the same rotation; this picks one of them.
+
+    Parameters
+    ----------
+    q : array_like, shape (..., 4)
+
+    Returns
+    -------
+    ndarray, shape (..., 4)
+
+    Examples
+    --------
+    >>> from orientlab import canonical_quat
+    >>> canonical_quat([-0.5, 0.5, -0.5, 0.5])
+    array([ 0.5, -0.5,  0.5, -0.5])
+    >>> canonical_quat([0.0, 0.0, -1.0, 0.0])
+    array([0., 0., 1., 0.])
+    """
+    q = as_quat(q)
+    first = np.argmax(q != 0, axis=-1)
+    lead = np.take_along_axis(q, first[..., None], axis=-1)
+    return np.where(lead < 0, -q, q) + 0.0  # + 0.0 turns -0.0 into 0.0
+
+
+def quat_from_matrix(R, atol: float = ROTATION_ATOL) -> np.ndarray:
+    r"""Unit quaternion of a rotation matrix, canonical sign ``q0 >= 0``.
+
+    Markley's method: of the four candidates (the rows of
+    :math:`4 q q^T`, built from the trace and the diagonal), take the one with
+    the largest diagonal entry, so no component is ever computed from a square
+    root of a small number.  Accurate to rounding for every rotation, including
+    angle pi.
+
+    Parameters
+    ----------
+    R : array_like, shape (..., 3, 3)
+        Rotation matrices (checked: orthonormal within ``atol`` and det = +1).
+    atol : float
+        Tolerance of the rotation check.
+
+    Returns
+    -------
+    q : ndarray, shape (..., 4)
+        Unit, scalar-first, ``q0 >= 0`` (at ``q0 = 0`` the first non-zero
+        component is positive).
+
+    References
+    ----------
+    F. L. Markley, "Unit quaternion from rotation matrix", J. Guidance,
+    Control and Dynamics 31(2), 2008.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from orientlab import quat_from_matrix, rot_x
+    >>> np.allclose(quat_from_matrix(rot_x(np.pi)), [0, 1, 0, 0])
+    True
+    """
+    R = as_rotation_matrix(R, "R", atol)
+    r00, r01, r02 = R[..., 0, 0], R[..., 0, 1], R[..., 0, 2]
+    r10, r11, r12 = R[..., 1, 0], R[..., 1, 1], R[..., 1, 2]
+    r20, r21, r22 = R[..., 2, 0], R[..., 2, 1], R[..., 2, 2]
+    d0 = r00 + r11 + r22
+    # Off-diagonal sums and differences shared by the four candidates.
+    a, b, c = r21 - r12, r02 - r20, r10 - r01
+    e, f, g = r01 + r10, r02 + r20, r12 + r21
+    k = np.argmax(np.stack([d0, r00, r11, r22]), axis=0)
+    cand = [
+        (1.0 + d0, a, b, c),
+        (a, 1.0 + r00 - r11 - r22, e, f),
+        (b, e, 1.0 - r00 + r11 - r22, g),
+        (c, f, g, 1.0 - r00 - r11 + r22),
+    ]
+    q = np.empty(R.shape[:-2] + (4,))
+    for i in range(4):
+        q[..., i] = np.choose(k, [cand[0][i], cand[1][i], cand[2][i], cand[3][i]])
+    q /= np.sqrt(np.einsum("...i,...i->...", q, q))[..., None]
+    return canonical_quat(q)
+
+
+def quat_from_axis_angle(axis, angle) -> np.ndarray:
+    r"""Quaternion of a rotation by ``angle`` about ``axis`` (lecture: the half-angle form).
+
+    .. math::
+        q_0 = \cos\frac{\phi}{2}, \qquad [q_1, q_2, q_3]^T = \sin\frac{\phi}{2}\, \mathbf{v}
+
+    Parameters
+    ----------
+    axis : array_like, shape (..., 3)
+        Non-zero; normalised for you.
+    angle : array_like, shape (...)
+        Radians, broadcast against ``axis[..., 0]``.
+
+    Returns
+    -------
+    q : ndarray, shape (..., 4)
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from orientlab import quat_from_axis_angle
+    >>> np.allclose(quat_from_axis_angle([0, 0, 2], np.pi), [0, 0, 0, 1])
+    True
+    """
+    axis = as_vector(axis, "axis")
+    angle = as_angles(angle, "angle")
+    v = axis / nonzero_norm(axis, "axis", "axis")[..., None]
+    half = 0.5 * angle
+    shape = np.broadcast_shapes(v.shape[:-1], half.shape)
+    q = np.empty(shape + (4,))
+    q[..., 0] = np.cos(half)
+    q[..., 1:] = np.sin(half)[..., None] * v
+    return q
+
+
+def axis_angle_from_quat(q):
+    r"""Axis and angle of a quaternion: :math:`\phi = 2\operatorname{atan2}(\|\mathbf{q}\|, q_0)`.
+
+    Parameters
+    ----------
+    q : array_like, shape (..., 4)
+        Non-zero; normalised and given the sign ``q0 >= 0`` first.
+
+    Returns
+    -------
+    axis : ndarray, shape (..., 3)
+        Unit axis; ``[1, 0, 0]`` for the identity, whose axis is arbitrary.
+    angle : ndarray, shape (...)
+        In [0, pi].
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from orientlab import axis_angle_from_quat
+    >>> axis, angle = axis_angle_from_quat([0.0, 0.0, -1.0, 0.0])
+    >>> axis, round(float(angle), 12) == round(np.pi, 12)
+    (array([0., 1., 0.]), True)
+    """
+    q = canonical_quat(quat_normalize(q))
+    v = q[..., 1:]
+    s = np.sqrt(np.einsum("...i,...i->...", v, v))
+    angle = 2.0 * np.arctan2(s, q[..., 0])
+    safe = np.where(s > 0, s, 1.0)
+    axis = np.where((s > 0)[..., None], v / safe[..., None], [1.0, 0.0, 0.0])
+    return axis, angle
+
+
+def quat_to_xyzw(q) -> np.ndarray:
+    """Reorder scalar-first ``[q0, q1, q2, q3]`` to scalar-last ``[q1, q2, q3, q0]``.
+
+    Scalar-last is the order of SciPy's ``Rotation.as_quat()``, ROS and
+    Eigen's coefficient storage.
+
+    Parameters
+    ----------
+    q : array_like, shape (..., 4)
+
+    Returns
+    -------
+    ndarray, shape (..., 4)
+
+    Examples
+    --------
+    >>> from orientlab import quat_to_xyzw
+    >>> quat_to_xyzw([1.0, 2.0, 3.0, 4.0])
+    array([2., 3., 4., 1.])
+    """
+    return np.roll(as_quat(q), -1, axis=-1)
+
+
+def quat_from_xyzw(q) -> np.ndarray:
+    """Reorder scalar-last ``[x, y, z, w]`` to orientlab's scalar-first ``[w, x, y, z]``.
+
+    Parameters
+    ----------
+    q : array_like, shape (..., 4)
+
+    Returns
+    -------
+    ndarray, shape (..., 4)
+
+    Examples
+    --------
+    >>> from orientlab import quat_from_xyzw
+    >>> quat_from_xyzw([2.0, 3.0, 4.0, 1.0])
+    array([1., 2., 3., 4.])
+    """
+    return np.roll(as_quat(q, "q"), 1, axis=-1)
