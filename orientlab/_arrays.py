@@ -9,6 +9,9 @@ not a rotation) instead of letting a NaN travel silently.
 
 from __future__ import annotations
 
+import math
+from types import SimpleNamespace
+
 import numpy as np
 
 __all__ = [
@@ -20,11 +23,23 @@ __all__ = [
     "as_rotation_matrix",
     "orthonormality_error",
     "det3",
+    "rotation_defects",
+    "floats",
+    "matrix_floats",
+    "rotation_floats",
+    "blockwise",
     "nonzero_norm",
 ]
 
 #: Default tolerance for accepting a matrix as a rotation (orthonormality and det).
 ROTATION_ATOL = 1e-6
+
+#: Rows per block in batch kernels: small enough that a block's temporaries stay in cache.
+BLOCK = 8192
+
+#: The elementary functions, for kernels written once for numpy arrays (NP) and Python floats (PY).
+NP = SimpleNamespace(cos=np.cos, sin=np.sin, atan2=np.arctan2, hypot=np.hypot, sqrt=np.sqrt)
+PY = SimpleNamespace(cos=math.cos, sin=math.sin, atan2=math.atan2, hypot=math.hypot, sqrt=math.sqrt)
 
 _KIND_SHAPE = {"matrix": "(..., 3, 3)", "vector": "(..., 3)", "quaternion": "(..., 4)"}
 
@@ -78,6 +93,63 @@ def as_angles(a, name: str = "angle") -> np.ndarray:
     return as_array(a, name, (), "angle")
 
 
+def floats(x, n: int):
+    """The ``n`` entries of a single finite vector as Python floats, or None.
+
+    The fast path for one rotation (the student's common case): ``x`` a float
+    ndarray of shape ``(n,)`` or a list / tuple of ``n`` numbers.  Anything else,
+    including NaN or inf, returns None and takes the validating array path.
+    """
+    if type(x) is np.ndarray:
+        if x.shape != (n,) or x.dtype != np.float64:
+            return None
+        v = x.tolist()
+    elif type(x) in (list, tuple) and len(x) == n:
+        try:
+            v = [float(e) for e in x]
+        except (TypeError, ValueError):
+            return None
+    else:
+        return None
+    t = sum(v)
+    return v if t - t == 0.0 else None
+
+
+def matrix_floats(R):
+    """The 9 entries (row by row) of a single finite 3x3 float ndarray, or None."""
+    if type(R) is not np.ndarray or R.shape != (3, 3) or R.dtype != np.float64:
+        return None
+    v = R.ravel().tolist()
+    t = sum(v)
+    return v if t - t == 0.0 else None
+
+
+def rotation_floats(R, name: str = "R", atol: float = ROTATION_ATOL):
+    """The 9 floats of a single valid rotation matrix, or None (take the array path).
+
+    Raises the same ValueError as :func:`as_rotation_matrix` for a single bad matrix.
+    """
+    v = matrix_floats(R)
+    if v is not None:
+        err, det = rotation_defects(*v)
+        if err > atol or det < 0:
+            as_rotation_matrix(R, name, atol)
+    return v
+
+
+def blockwise(kernel, out: np.ndarray, *inputs: np.ndarray) -> np.ndarray:
+    """Run ``kernel(out_block, *input_blocks)`` over blocks of rows of 2-D+ arrays.
+
+    Splitting a batch of 10^6 rotations into blocks of :data:`BLOCK` keeps every
+    temporary of the kernel in cache, which is several times faster than whole-array
+    numpy expressions that stream each temporary through memory.
+    """
+    n = out.shape[0]
+    for s in range(0, n, BLOCK):
+        kernel(out[s:s + BLOCK], *(x[s:s + BLOCK] for x in inputs))
+    return out
+
+
 def nonzero_norm(a: np.ndarray, name: str, what: str) -> np.ndarray:
     """Euclidean norm over the last axis; ValueError if any norm is zero.
 
@@ -91,21 +163,45 @@ def nonzero_norm(a: np.ndarray, name: str, what: str) -> np.ndarray:
     return n
 
 
+def rotation_defects(a, b, c, d, e, f, g, h, i):
+    """``(max |R^T R - 1|, det R)`` of the matrix with rows (a b c), (d e f), (g h i).
+
+    Works on Python floats and, entry-wise, on numpy arrays.
+    """
+    g00 = a * a + d * d + g * g - 1.0
+    g11 = b * b + e * e + h * h - 1.0
+    g22 = c * c + f * f + i * i - 1.0
+    g01 = a * b + d * e + g * h
+    g02 = a * c + d * f + g * i
+    g12 = b * c + e * f + h * i
+    det = a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g)
+    if isinstance(a, np.ndarray):
+        err = np.maximum.reduce([np.abs(x) for x in (g00, g11, g22, g01, g02, g12)])
+    else:
+        err = max(abs(g00), abs(g11), abs(g22), abs(g01), abs(g02), abs(g12))
+    return err, det
+
+
+def _defects_block(out, R):
+    err, det = rotation_defects(*(R[:, r, c] for r in range(3) for c in range(3)))
+    out[:, 0] = err
+    out[:, 1] = det
+
+
+def _defects(R: np.ndarray):
+    flat = R.reshape(-1, 3, 3)
+    out = blockwise(_defects_block, np.empty((flat.shape[0], 2)), flat)
+    return out[:, 0].reshape(R.shape[:-2]), out[:, 1].reshape(R.shape[:-2])
+
+
 def det3(R: np.ndarray) -> np.ndarray:
-    """Determinant of each 3x3 matrix by the rule of Sarrus (much faster than LU on batches)."""
-    a, b, c = R[..., 0, 0], R[..., 0, 1], R[..., 0, 2]
-    d, e, f = R[..., 1, 0], R[..., 1, 1], R[..., 1, 2]
-    g, h, i = R[..., 2, 0], R[..., 2, 1], R[..., 2, 2]
-    return a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g)
+    """Determinant of each 3x3 matrix, shape ``(...)``."""
+    return _defects(R)[1]
 
 
 def orthonormality_error(R: np.ndarray) -> np.ndarray:
     """``max |R^T R - 1|`` over the entries, per matrix (shape ``(...)``)."""
-    G = np.einsum("...ki,...kj->...ij", R, R)
-    G[..., 0, 0] -= 1.0
-    G[..., 1, 1] -= 1.0
-    G[..., 2, 2] -= 1.0
-    return np.abs(G).max(axis=(-2, -1))
+    return _defects(R)[0]
 
 
 def _index(flat: int, shape: tuple[int, ...]) -> tuple[int, ...]:
@@ -123,8 +219,7 @@ def as_rotation_matrix(R, name: str = "R", atol: float = ROTATION_ATOL) -> np.nd
         message says which and by how much.
     """
     R = as_matrix(R, name)
-    err = orthonormality_error(R)
-    det = det3(R)
+    err, det = _defects(R)
     worst = int(np.argmax(err)) if err.ndim else 0
     where = "" if err.ndim == 0 else f" (matrix {_index(worst, err.shape)})"
     e = float(err.reshape(-1)[worst])

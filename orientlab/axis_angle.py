@@ -17,9 +17,11 @@ R : array_like, shape (..., 3, 3)
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
-from ._arrays import ROTATION_ATOL, as_angles, as_vector, nonzero_norm
+from ._arrays import ROTATION_ATOL, as_angles, as_vector, floats, nonzero_norm, rotation_floats
 
 __all__ = ["matrix_from_axis_angle", "axis_angle_from_matrix"]
 
@@ -52,6 +54,11 @@ def matrix_from_axis_angle(axis, angle) -> np.ndarray:
     >>> np.allclose(matrix_from_axis_angle([0, 1, 0], 0.7), rot_y(0.7))
     True
     """
+    v = floats(axis, 3)
+    if v is not None and type(angle) in (float, int) and math.isfinite(angle):
+        n = math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
+        if n >= 1e-300:
+            return np.array(_rodrigues(v[0] / n, v[1] / n, v[2] / n, angle)).reshape(3, 3)
     axis = as_vector(axis, "axis")
     angle = as_angles(angle, "angle")
     v = axis / nonzero_norm(axis, "axis", "axis")[..., None]
@@ -71,6 +78,15 @@ def matrix_from_axis_angle(axis, angle) -> np.ndarray:
     R[..., 2, 0] -= sv[..., 1]
     R[..., 2, 1] += sv[..., 0]
     return R
+
+
+def _rodrigues(x, y, z, angle):
+    """The nine entries of Rodrigues' formula for a unit axis (x, y, z), Python floats."""
+    c, s = math.cos(angle), math.sin(angle)
+    k = 2.0 * math.sin(0.5 * angle) ** 2
+    return (c + k * x * x, k * x * y - s * z, k * x * z + s * y,
+            k * x * y + s * z, c + k * y * y, k * y * z - s * x,
+            k * x * z - s * y, k * y * z + s * x, c + k * z * z)
 
 
 def axis_angle_from_matrix(R, atol: float = ROTATION_ATOL):
@@ -105,6 +121,13 @@ def axis_angle_from_matrix(R, atol: float = ROTATION_ATOL):
     >>> np.allclose(axis, [0, 0, -1]), round(float(angle), 12)
     (True, 0.5)
     """
-    from .quaternion import axis_angle_from_quat, quat_from_matrix
+    from .quaternion import _markley_floats, axis_angle_from_quat, quat_from_matrix
 
+    v = rotation_floats(R, "R", atol)
+    if v is not None:
+        w, x, y, z = _markley_floats(*v)
+        s = math.sqrt(x * x + y * y + z * z)
+        if s == 0.0:
+            return np.array([1.0, 0.0, 0.0]), 0.0
+        return np.array([x / s, y / s, z / s]), 2.0 * math.atan2(s, w)
     return axis_angle_from_quat(quat_from_matrix(R, atol))

@@ -38,12 +38,23 @@ roll, pitch, yaw : array_like, shape (...)
 
 from __future__ import annotations
 
+import math
 import warnings
 from functools import cache
 
 import numpy as np
 
-from ._arrays import ROTATION_ATOL, as_angles, as_array, as_rotation_matrix
+from ._arrays import (
+    NP,
+    PY,
+    ROTATION_ATOL,
+    as_angles,
+    as_array,
+    as_rotation_matrix,
+    blockwise,
+    floats,
+    rotation_floats,
+)
 
 __all__ = [
     "GimbalLockWarning",
@@ -99,24 +110,30 @@ def _parse_seq(seq):
 def _frame(i: int, j: int):
     """Signed permutation taking axis i to x and axis j to y with det +1.
 
-    Returns ``(perm, sign)``: row u of P is ``sign[u] * e_{perm[u]}``.  Then
-    ``P R_i(a) P^T = R_x(a)``, ``P R_j(b) P^T = R_y(b)`` and, for the third axis
-    k, ``P R_k(c) P^T = R_z(sign[2] * c)``.
+    Row u of P is ``sign[u] * e_{perm[u]}``, so ``P R_i(a) P^T = R_x(a)``,
+    ``P R_j(b) P^T = R_y(b)`` and, for the third axis k, ``P R_k(c) P^T = R_z(sign[2] c)``.
+    Returns ``(entries, flip_c)``: ``entries[3 u + v] = (3 perm[u] + perm[v], negate)``
+    says where entry (u, v) of ``M = P R P^T`` sits in R, and whether its sign flips.
     """
     k = 3 - i - j
     perm = (i, j, k)
     even = perm in ((0, 1, 2), (1, 2, 0), (2, 0, 1))
-    return perm, (1.0, 1.0, 1.0 if even else -1.0)
+    sign = (1, 1, 1 if even else -1)
+    entries = tuple((3 * perm[u] + perm[v], sign[u] * sign[v] < 0) for u in range(3) for v in range(3))
+    return entries, not even
+
+
+_HALF_PI = 0.5 * math.pi
 
 
 def _wrap(a):
-    """Map -pi to pi so angles lie in (-pi, pi]."""
-    return np.where(a <= -np.pi, a + 2.0 * np.pi, a)
+    """Map -pi to pi so angles lie in (-pi, pi] (floats or arrays)."""
+    return a + (2.0 * math.pi) * (a <= -math.pi)
 
 
-def _xyz_matrix(a, b, c):
+def _xyz_matrix(a, b, c, m=NP):
     """Rx(a) Ry(b) Rz(c) as its nine entries, row by row."""
-    ca, sa, cb, sb, cc, sc = np.cos(a), np.sin(a), np.cos(b), np.sin(b), np.cos(c), np.sin(c)
+    ca, sa, cb, sb, cc, sc = m.cos(a), m.sin(a), m.cos(b), m.sin(b), m.cos(c), m.sin(c)
     sasb, casb = sa * sb, ca * sb
     return (
         (cb * cc, -cb * sc, sb),
@@ -125,9 +142,9 @@ def _xyz_matrix(a, b, c):
     )
 
 
-def _xyx_matrix(a, b, c):
+def _xyx_matrix(a, b, c, m=NP):
     """Rx(a) Ry(b) Rx(c) as its nine entries, row by row."""
-    ca, sa, cb, sb, cc, sc = np.cos(a), np.sin(a), np.cos(b), np.sin(b), np.cos(c), np.sin(c)
+    ca, sa, cb, sb, cc, sc = m.cos(a), m.sin(a), m.cos(b), m.sin(b), m.cos(c), m.sin(c)
     sacb, cacb = sa * cb, ca * cb
     return (
         (cb, sb * sc, sb * cc),
@@ -173,25 +190,40 @@ def matrix_from_euler(angles, seq: str, degrees: bool = False) -> np.ndarray:
     True
     """
     (i, j, k), extrinsic = _parse_seq(seq)
+    v = floats(angles, 3)
+    if v is not None:
+        if degrees:
+            v = [math.radians(t) for t in v]
+        M = _euler_matrix_entries(i, j, k, extrinsic, *v, m=PY)
+        return np.array(M).reshape(3, 3)
     ang = as_array(angles, "angles", (3,), "triple of Euler angles")
     if degrees:
         ang = np.deg2rad(ang)
-    a, b, c = ang[..., 0], ang[..., 1], ang[..., 2]
+    R = np.empty(ang.shape[:-1] + (3, 3))
+
+    def block(out, ang):
+        M = _euler_matrix_entries(i, j, k, extrinsic, ang[:, 0], ang[:, 1], ang[:, 2])
+        for n in range(9):
+            out[:, n] = M[n]
+
+    blockwise(block, R.reshape(-1, 9), ang.reshape(-1, 3))
+    return R
+
+
+def _euler_matrix_entries(i, j, k, extrinsic, a, b, c, m=NP):
+    """The nine entries (row by row) of R for intrinsic axes (i, j, k) and angles a, b, c."""
     if extrinsic:
         a, c = c, a
-    perm, sign = _frame(i, j)
+    entries, flip_c = _frame(i, j)
     if i == k:
-        M = _xyx_matrix(a, b, c)
+        M = _xyx_matrix(a, b, c, m)
     else:
-        M = _xyz_matrix(a, b, -c if sign[2] < 0 else c)
-    R = np.empty(ang.shape[:-1] + (3, 3))
-    for u in range(3):
-        for v in range(3):
-            if sign[u] * sign[v] < 0:
-                np.negative(M[u][v], out=R[..., perm[u], perm[v]])
-            else:
-                R[..., perm[u], perm[v]] = M[u][v]
-    return R
+        M = _xyz_matrix(a, b, -c if flip_c else c, m)
+    M = M[0] + M[1] + M[2]
+    out = [None] * 9
+    for n, (dest, negate) in enumerate(entries):
+        out[dest] = -M[n] if negate else M[n]
+    return out
 
 
 def euler_from_matrix(R, seq: str, degrees: bool = False, atol: float = ROTATION_ATOL):
@@ -253,29 +285,24 @@ def euler_from_matrix(R, seq: str, degrees: bool = False, atol: float = ROTATION
 def _decompose(R, seq, atol, label):
     """Euler angles (radians) of validated ``R``; warns GimbalLockWarning naming ``label``."""
     (i, j, k), extrinsic = _parse_seq(seq)
-    R = as_rotation_matrix(R, "R", atol)
-    perm, sign = _frame(i, j)
-
-    def m(u, v):
-        e = R[..., perm[u], perm[v]]
-        return -e if sign[u] * sign[v] < 0 else e
-
-    if i == k:
-        sb = np.hypot(m(0, 1), m(0, 2))
-        b = np.arctan2(sb, m(0, 0))
-        a = np.arctan2(m(1, 0), -m(2, 0))
-        ca, sa = np.cos(a), np.sin(a)
-        c = np.arctan2(-(ca * m(1, 2) + sa * m(2, 2)), ca * m(1, 1) + sa * m(2, 1))
-        dist = np.minimum(b, np.pi - b)
+    v = rotation_floats(R, "R", atol)
+    if v is not None:
+        a, b, c, dist = _decompose_entries(i, j, k, v, PY)
+        locked = dist < GIMBAL_LOCK_TOL
+        out = np.array([c, b, a] if extrinsic else [a, b, c])
     else:
-        a = np.arctan2(-m(1, 2), m(2, 2))
-        b = np.arctan2(m(0, 2), np.hypot(m(0, 0), m(0, 1)))
-        ca, sa = np.cos(a), np.sin(a)
-        c = np.arctan2(ca * m(1, 0) + sa * m(2, 0), ca * m(1, 1) + sa * m(2, 1))
-        if sign[2] < 0:
-            c = -c
-        dist = 0.5 * np.pi - np.abs(b)
-    if np.any(dist < GIMBAL_LOCK_TOL):
+        R = as_rotation_matrix(R, "R", atol)
+        out = np.empty(R.shape[:-2] + (3,))
+        flags = []
+
+        def block(o, r):
+            a, b, c, dist = _decompose_entries(i, j, k, [r[:, n] for n in range(9)], NP)
+            o[:, 0], o[:, 1], o[:, 2] = (c, b, a) if extrinsic else (a, b, c)
+            flags.append(bool((dist < GIMBAL_LOCK_TOL).any()))
+
+        blockwise(block, out.reshape(-1, 3), R.reshape(-1, 9))
+        locked = any(flags)
+    if locked:
         warnings.warn(
             GimbalLockWarning(
                 f"gimbal lock in {label}: the middle angle is within "
@@ -284,9 +311,29 @@ def _decompose(R, seq, atol, label):
             ),
             stacklevel=3,
         )
-    if extrinsic:
-        a, c = c, a
-    return np.stack([_wrap(a), b, _wrap(c)], axis=-1)
+    return out
+
+
+def _decompose_entries(i, j, k, r, m):
+    """(a, b, c, distance to lock) for intrinsic axes (i, j, k) from the 9 entries r of R."""
+    entries, flip_c = _frame(i, j)
+    m00, m01, m02, m10, m11, m12, m20, m21, m22 = [
+        -r[src] if negate else r[src] for src, negate in entries]
+    if i == k:
+        b = m.atan2(m.hypot(m01, m02), m00)
+        a = m.atan2(m10, -m20)
+        ca, sa = m.cos(a), m.sin(a)
+        c = m.atan2(-(ca * m12 + sa * m22), ca * m11 + sa * m21)
+        dist = _HALF_PI - abs(b - _HALF_PI)
+    else:
+        a = m.atan2(-m12, m22)
+        b = m.atan2(m02, m.hypot(m00, m01))
+        ca, sa = m.cos(a), m.sin(a)
+        c = m.atan2(ca * m10 + sa * m20, ca * m11 + sa * m21)
+        if flip_c:
+            c = -c
+        dist = _HALF_PI - abs(b)
+    return _wrap(a), b, _wrap(c), dist
 
 
 def matrix_from_rpy(roll, pitch, yaw, degrees: bool = False) -> np.ndarray:

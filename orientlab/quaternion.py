@@ -27,6 +27,8 @@ angle : array_like, shape (...)
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from ._arrays import (
@@ -35,7 +37,10 @@ from ._arrays import (
     as_quat,
     as_rotation_matrix,
     as_vector,
+    blockwise,
+    floats,
     nonzero_norm,
+    rotation_floats,
 )
 
 __all__ = [
@@ -81,16 +86,32 @@ def quat_multiply(p, q) -> np.ndarray:
     >>> quat_multiply(i, j)        # i j = k
     array([0., 0., 0., 1.])
     """
+    pf, qf = floats(p, 4), floats(q, 4)
+    if pf is not None and qf is not None:
+        return np.array(_hamilton(*pf, *qf))
     p = as_quat(p, "p")
     q = as_quat(q, "q")
-    p0, p1, p2, p3 = p[..., 0], p[..., 1], p[..., 2], p[..., 3]
-    q0, q1, q2, q3 = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
-    out = np.empty(np.broadcast_shapes(p.shape, q.shape))
-    out[..., 0] = p0 * q0 - p1 * q1 - p2 * q2 - p3 * q3
-    out[..., 1] = p0 * q1 + p1 * q0 + p2 * q3 - p3 * q2
-    out[..., 2] = p0 * q2 - p1 * q3 + p2 * q0 + p3 * q1
-    out[..., 3] = p0 * q3 + p1 * q2 - p2 * q1 + p3 * q0
+    shape = np.broadcast_shapes(p.shape, q.shape)
+    out = np.empty(shape)
+    if p.shape == q.shape:
+        blockwise(_multiply_block, out.reshape(-1, 4), p.reshape(-1, 4), q.reshape(-1, 4))
+    else:
+        _multiply_block(out, p, q)
     return out
+
+
+def _hamilton(p0, p1, p2, p3, q0, q1, q2, q3):
+    """The four components of the Hamilton product, for floats or arrays."""
+    return (p0 * q0 - p1 * q1 - p2 * q2 - p3 * q3,
+            p0 * q1 + p1 * q0 + p2 * q3 - p3 * q2,
+            p0 * q2 - p1 * q3 + p2 * q0 + p3 * q1,
+            p0 * q3 + p1 * q2 - p2 * q1 + p3 * q0)
+
+
+def _multiply_block(out, p, q):
+    parts = _hamilton(*(p[..., i] for i in range(4)), *(q[..., i] for i in range(4)))
+    for i in range(4):
+        out[..., i] = parts[i]
 
 
 def quat_conjugate(q) -> np.ndarray:
@@ -193,13 +214,6 @@ def quat_inverse(q) -> np.ndarray:
     return out
 
 
-def _cross(a, b):
-    """Cross product over the last axis, written out (np.cross is slow on batches)."""
-    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
-    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
-    return a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0
-
-
 def quat_rotate(q, x) -> np.ndarray:
     r"""Rotate points: the vector part of :math:`q\, p\, q^*` with :math:`p = 0 + x i + y j + z k`.
 
@@ -227,17 +241,35 @@ def quat_rotate(q, x) -> np.ndarray:
     >>> np.allclose(quat_rotate(q, [1.0, 0.0, 0.0]), [0, 1, 0])
     True
     """
+    qf, xf = floats(q, 4), floats(x, 3)
+    if qf is not None and xf is not None:
+        n = math.sqrt(qf[0] ** 2 + qf[1] ** 2 + qf[2] ** 2 + qf[3] ** 2)
+        if n >= 1e-300:
+            return np.array(_rotate(*(c / n for c in qf), *xf))
     q = quat_normalize(q)
     x = as_vector(x, "x")
-    w, v = q[..., 0], q[..., 1:]
-    t0, t1, t2 = _cross(v, x)
-    t = np.stack([t0 + t0, t1 + t1, t2 + t2], axis=-1)
-    c0, c1, c2 = _cross(v, t)
-    out = np.empty(np.broadcast_shapes(x.shape, t.shape))
-    out[..., 0] = x[..., 0] + w * t[..., 0] + c0
-    out[..., 1] = x[..., 1] + w * t[..., 1] + c1
-    out[..., 2] = x[..., 2] + w * t[..., 2] + c2
+    out = np.empty(np.broadcast_shapes(x.shape[:-1], q.shape[:-1]) + (3,))
+    if q.shape[:-1] == x.shape[:-1]:
+        blockwise(_rotate_block, out.reshape(-1, 3), q.reshape(-1, 4), x.reshape(-1, 3))
+    else:
+        _rotate_block(out, q, x)
     return out
+
+
+def _rotate(w, v0, v1, v2, x0, x1, x2):
+    """x + w t + v x t with t = 2 v x x: the vector part of q p q* for unit q."""
+    t0 = 2.0 * (v1 * x2 - v2 * x1)
+    t1 = 2.0 * (v2 * x0 - v0 * x2)
+    t2 = 2.0 * (v0 * x1 - v1 * x0)
+    return (x0 + w * t0 + (v1 * t2 - v2 * t1),
+            x1 + w * t1 + (v2 * t0 - v0 * t2),
+            x2 + w * t2 + (v0 * t1 - v1 * t0))
+
+
+def _rotate_block(out, q, x):
+    parts = _rotate(*(q[..., i] for i in range(4)), *(x[..., i] for i in range(3)))
+    for i in range(3):
+        out[..., i] = parts[i]
 
 
 def matrix_from_quat(q) -> np.ndarray:
@@ -270,28 +302,37 @@ def matrix_from_quat(q) -> np.ndarray:
     >>> np.allclose(matrix_from_quat(q), rot_z(0.3))
     True
     """
+    v = floats(q, 4)
+    if v is not None:
+        n2 = v[0] * v[0] + v[1] * v[1] + v[2] * v[2] + v[3] * v[3]
+        if n2 >= 1e-300:
+            return np.array(_matrix_entries(*v, n2)).reshape(3, 3)
     q = as_quat(q)
     n2 = np.einsum("...i,...i->...", q, q)
     if (n2 < 1e-300).any():
         raise ValueError("q has zero length: a zero quaternion does not define a rotation")
-    qt = np.moveaxis(q, -1, 0)
-    w, x, y, z = qt[0], qt[1], qt[2], qt[3]
+    R = np.empty(q.shape[:-1] + (3, 3))
+    blockwise(_matrix_block, R.reshape(-1, 9), q.reshape(-1, 4), n2.reshape(-1))
+    return R
+
+
+def _matrix_entries(w, x, y, z, n2):
+    """The nine entries of the rotation matrix of q = (w, x, y, z) with |q|^2 = n2."""
     s = 2.0 / n2
     x2, y2, z2 = x * s, y * s, z * s
     xx, yy, zz = x * x2, y * y2, z * z2
     xy, xz, yz = x * y2, x * z2, y * z2
     wx, wy, wz = w * x2, w * y2, w * z2
-    R = np.empty(q.shape[:-1] + (3, 3))
-    np.subtract(1.0, yy + zz, out=R[..., 0, 0])
-    np.subtract(xy, wz, out=R[..., 0, 1])
-    np.add(xz, wy, out=R[..., 0, 2])
-    np.add(xy, wz, out=R[..., 1, 0])
-    np.subtract(1.0, xx + zz, out=R[..., 1, 1])
-    np.subtract(yz, wx, out=R[..., 1, 2])
-    np.subtract(xz, wy, out=R[..., 2, 0])
-    np.add(yz, wx, out=R[..., 2, 1])
-    np.subtract(1.0, xx + yy, out=R[..., 2, 2])
-    return R
+    return (1.0 - (yy + zz), xy - wz, xz + wy,
+            xy + wz, 1.0 - (xx + zz), yz - wx,
+            xz - wy, yz + wx, 1.0 - (xx + yy))
+
+
+def _matrix_block(out, q, n2):
+    # Contiguous component rows keep every operation a SIMD loop; one transpose at the end.
+    w, x, y, z = np.ascontiguousarray(q.T)
+    entries = np.stack(_matrix_entries(w, x, y, z, n2))
+    out[...] = entries.T
 
 
 def canonical_quat(q) -> np.ndarray:
@@ -355,26 +396,54 @@ def quat_from_matrix(R, atol: float = ROTATION_ATOL) -> np.ndarray:
     >>> np.allclose(quat_from_matrix(rot_x(np.pi)), [0, 1, 0, 0])
     True
     """
+    v = rotation_floats(R, "R", atol)
+    if v is not None:
+        return np.array(_markley_floats(*v))
     R = as_rotation_matrix(R, "R", atol)
-    r00, r01, r02 = R[..., 0, 0], R[..., 0, 1], R[..., 0, 2]
-    r10, r11, r12 = R[..., 1, 0], R[..., 1, 1], R[..., 1, 2]
-    r20, r21, r22 = R[..., 2, 0], R[..., 2, 1], R[..., 2, 2]
+    q = np.empty(R.shape[:-2] + (4,))
+    blockwise(_markley_block, q.reshape(-1, 4), R.reshape(-1, 9))
+    return q
+
+
+def _markley_candidates(r00, r01, r02, r10, r11, r12, r20, r21, r22):
+    """The four rows of 4 q q^T (Markley 2008), each proportional to q."""
     d0 = r00 + r11 + r22
-    # Off-diagonal sums and differences shared by the four candidates.
     a, b, c = r21 - r12, r02 - r20, r10 - r01
     e, f, g = r01 + r10, r02 + r20, r12 + r21
-    k = np.argmax(np.stack([d0, r00, r11, r22]), axis=0)
-    cand = [
+    return (
         (1.0 + d0, a, b, c),
         (a, 1.0 + r00 - r11 - r22, e, f),
         (b, e, 1.0 - r00 + r11 - r22, g),
         (c, f, g, 1.0 - r00 - r11 + r22),
-    ]
-    q = np.empty(R.shape[:-2] + (4,))
+    )
+
+
+def _markley_floats(*r):
+    cand = _markley_candidates(*r)
+    k = max(range(4), key=lambda i: cand[i][i])
+    w, x, y, z = cand[k]
+    n = math.sqrt(w * w + x * x + y * y + z * z)
+    if w < 0 or (w == 0 and (x < 0 or (x == 0 and (y < 0 or (y == 0 and z < 0))))):
+        n = -n
+    return (w / n + 0.0, x / n + 0.0, y / n + 0.0, z / n + 0.0)
+
+
+def _markley_block(out, r):
+    cand = _markley_candidates(*(r[:, i] for i in range(9)))
+    diag = [cand[i][i] for i in range(4)]
+    pick = [diag[0] >= np.maximum.reduce(diag[1:]),
+            diag[1] >= np.maximum(diag[2], diag[3]),
+            diag[2] >= diag[3]]
     for i in range(4):
-        q[..., i] = np.choose(k, [cand[0][i], cand[1][i], cand[2][i], cand[3][i]])
-    q /= np.sqrt(np.einsum("...i,...i->...", q, q))[..., None]
-    return canonical_quat(q)
+        out[:, i] = np.where(pick[0], cand[0][i],
+                             np.where(pick[1], cand[1][i], np.where(pick[2], cand[2][i], cand[3][i])))
+    n = np.sqrt(np.einsum("ij,ij->i", out, out))
+    n = np.where(out[:, 0] < 0, -n, n)
+    out /= n[:, None]
+    out += 0.0  # -0.0 -> 0.0
+    tie = np.flatnonzero(out[:, 0] == 0)
+    if tie.size:
+        out[tie] = canonical_quat(out[tie])
 
 
 def quat_from_axis_angle(axis, angle) -> np.ndarray:
