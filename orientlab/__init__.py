@@ -54,8 +54,14 @@ from .so3 import (
 
 __version__ = "0.1.0"
 
+# The checker reads the numeric functions above, so it is imported last.
+from .checker import Result, check, exercises  # noqa: E402
+
 __all__ = [
     "EULER_SEQUENCES",
+    "Result",
+    "check",
+    "exercises",
     "GIMBAL_LOCK_TOL",
     "GimbalLockWarning",
     "angle_between",

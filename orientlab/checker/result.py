@@ -1,0 +1,84 @@
+"""The outcome of one check: what the student sees under a check cell."""
+
+from __future__ import annotations
+
+import html
+from dataclasses import dataclass, field
+
+STATUSES = ("correct", "incorrect", "not-attempted", "invalid")
+
+_STYLE = {
+    "correct": ("#e6f4ea", "#1e7e34", "\u2714 Correct"),
+    "incorrect": ("#fdecea", "#b02a37", "\u2718 Not yet"),
+    "not-attempted": ("#f1f3f5", "#495057", "\u25cb Not attempted"),
+    "invalid": ("#fff4e5", "#a15c00", "? Cannot read the answer"),
+}
+
+
+@dataclass(frozen=True)
+class Result:
+    """The checker's verdict on one answer.
+
+    Attributes
+    ----------
+    exercise_id : str
+    status : {"correct", "incorrect", "not-attempted", "invalid"}
+    score, max_score : float
+    message : str
+        What is right or wrong, in plain words; never the reference answer.
+    diagnosis : str or None
+        The key of the misconception recognised (e.g. ``"transpose"``), if any.
+    notes : tuple of str
+        Extra remarks that do not change the verdict (e.g. on the double cover).
+
+    ``bool(result)`` is True only when the answer is correct.
+    """
+
+    exercise_id: str
+    status: str
+    score: float
+    max_score: float
+    message: str
+    diagnosis: str | None = None
+    notes: tuple = field(default_factory=tuple)
+
+    def __post_init__(self):
+        if self.status not in STATUSES:
+            raise ValueError(f"status must be one of {STATUSES}, got {self.status!r}")
+
+    def __bool__(self) -> bool:
+        return self.status == "correct"
+
+    def _text(self) -> str:
+        lines = [self.message, *self.notes]
+        return "\n".join(line for line in lines if line)
+
+    def __str__(self) -> str:
+        head = _STYLE[self.status][2]
+        return f"{head} [{self.exercise_id}] {self.score:g}/{self.max_score:g}\n{self._text()}"
+
+    __repr__ = __str__
+
+    def _repr_html_(self) -> str:
+        bg, fg, head = _STYLE[self.status]
+        body = "".join(f"<p style='margin:0.3em 0'>{html.escape(line)}</p>"
+                       for line in (self.message, *self.notes) if line)
+        return (
+            f"<div style='background:{bg};border-left:4px solid {fg};padding:0.5em 0.8em;"
+            f"margin:0.3em 0;font-family:sans-serif'>"
+            f"<b style='color:{fg}'>{head}</b> "
+            f"<span style='color:#666'>{html.escape(self.exercise_id)} &middot; "
+            f"{self.score:g}/{self.max_score:g} points</span>{body}</div>"
+        )
+
+    def to_dict(self) -> dict:
+        """Plain data (for the gradebook and feedback files)."""
+        return {
+            "exercise_id": self.exercise_id,
+            "status": self.status,
+            "score": self.score,
+            "max_score": self.max_score,
+            "message": self.message,
+            "diagnosis": self.diagnosis,
+            "notes": list(self.notes),
+        }
