@@ -33,8 +33,7 @@ unit: $(STAMP)
 	$(BIN)/python -m pytest --doctest-modules orientlab tests
 
 notebooks: $(STAMP)
-	$(BIN)/python -m pytest --nbval-lax --nbval-current-env -p no:cacheprovider notebooks; \
-	  rc=$$?; [ $$rc = 0 ] || [ $$rc = 5 ]  # 5: no notebook collected
+	ORIENTLAB_EXPECT=correct $(BIN)/python -m pytest --nbval-lax --nbval-current-env -p no:cacheprovider notebooks
 
 test: lint unit notebooks
 

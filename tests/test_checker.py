@@ -118,6 +118,10 @@ CORRECT = {
                                    lambda a, t: -ol.quat_from_axis_angle(a, t)],
     "quaternion.rotate": [ol.quat_rotate, _rotate_via_product,
                           lambda q, x: ol.matrix_from_quat(q) @ x],
+    "intro.identity": [[[1, 0, 0], [0, 1, 0], [0, 0, 1]], np.eye(3, dtype=int)],
+    "so3.reflection": [np.diag([-1.0, 1, 1]), -np.eye(3), ol.rot_z(0.3) @ np.diag([1, 1, -1])],
+    "summary.inverse": [np.linalg.inv, lambda R: R.T.copy(), lambda R: ol.matrix_from_quat(
+        ol.quat_conjugate(ol.quat_from_matrix(R)))],
 }
 
 # Hand-written mistakes, as a student would make them: (exercise, answer, diagnosis key).
@@ -163,6 +167,11 @@ MISTAKES = [
     ("quaternion.from_axis_angle", lambda a, t: 2 * _qaa_hand(a, t), "unnormalised quaternion"),
     ("quaternion.rotate", lambda q, x: _rotate_via_product(ol.quat_conjugate(q), x), "conjugate"),
     ("quaternion.rotate", lambda q, x: ol.quat_rotate(ol.quat_from_xyzw(q), x), "scalar-last"),
+    ("intro.identity", np.ones((3, 3)), "not orthonormal"),
+    ("so3.reflection", ol.rot_x(0.2), "rotation"),
+    ("so3.reflection", np.diag([1.0, 2.0, -1.0]), "not orthonormal"),
+    ("summary.inverse", lambda R: R, "identity"),
+    ("summary.inverse", lambda R: 1 / R, "elementwise"),
 ]
 
 
@@ -171,13 +180,13 @@ def test_registry_lists_the_minimum_set():
     assert set(CORRECT) <= ids
     for e in ol.exercises():
         assert set(e) >= {"id", "notebook", "variable", "points", "kind"}
-        assert e["kind"] in {"sympy", "function"}
+        assert e["kind"] in {"sympy", "function", "value"}
 
 
 @pytest.mark.parametrize("exercise_id", list(CORRECT))
 def test_reference_and_other_correct_forms_pass(exercise_id):
     ex = REGISTRY[exercise_id]
-    ref = ex.reference() if ex.kind == "sympy" else ex.reference
+    ref = ex.reference if ex.kind == "function" else ex.reference()
     for answer in [ref, *CORRECT[exercise_id]]:
         r = ol.check(exercise_id, answer)
         assert r.status == "correct", (exercise_id, r.message)
@@ -206,7 +215,7 @@ def test_variant_diagnoses_fire_on_their_variant_only(exercise_id):
     for d in ex.diagnoses:
         if d.variant is None:
             continue
-        answer = d.variant() if ex.kind == "sympy" else d.variant
+        answer = d.variant if ex.kind == "function" else d.variant()
         reset_attempts()
         r = ol.check(exercise_id, answer)
         assert r.status == "incorrect", (exercise_id, d.key, r.message)
@@ -350,3 +359,13 @@ def test_result_renders():
 def test_double_cover_note():
     r = ol.check("quaternion.from_axis_angle", lambda a, t: -ol.quat_from_axis_angle(a, t))
     assert r.status == "correct" and any("double cover" in n for n in r.notes)
+
+
+def test_expect_env_turns_a_mismatch_into_an_error(monkeypatch):
+    monkeypatch.setenv("ORIENTLAB_EXPECT", "correct")
+    with pytest.raises(AssertionError, match="principal.rot_x is not-attempted"):
+        ol.check("principal.rot_x", ...)
+    assert ol.check("principal.rot_x", S.rot_x())
+    monkeypatch.setenv("ORIENTLAB_EXPECT", "not-attempted")
+    with pytest.raises(AssertionError, match="is correct"):
+        ol.check("principal.rot_x", S.rot_x())

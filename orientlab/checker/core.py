@@ -13,6 +13,7 @@ Two halves, so the grader can run the untrusted one in a student's kernel:
 from __future__ import annotations
 
 import math
+import os
 import signal
 import threading
 import traceback
@@ -23,7 +24,7 @@ import numpy as np
 
 import orientlab as ol
 
-from .coerce import AnswerError, from_tree, to_float_array, to_tree
+from .coerce import AnswerError, from_tree, to_float_array, to_nested, to_tree
 from .exercises import REGISTRY, Exercise
 from .result import Result
 
@@ -84,8 +85,6 @@ def run_probes(func, probe_args, seconds: float = CALL_TIME_LIMIT) -> list:
     (the result could not be read as numbers).  Arguments are fresh copies, so a
     function that modifies its inputs changes nothing else.
     """
-    from .coerce import to_nested
-
     out = []
     for args in probe_args:
         if out and str(out[-1].get("error", "")).startswith("timeout"):
@@ -215,14 +214,18 @@ def judge_outputs(ex: Exercise, records: list, attempt: int = 0) -> Result:
             return _result(ex, "invalid", f"For {p.label} your function returned the wrong "
                            f"kind of value: {exc}.{extra}")
     refs = _reference_outputs(ex, probes)
-    same = [_same(ex.output, o, ref) for o, ref in zip(outputs, refs, strict=True)]
+    if ex.accept is not None:
+        same = [bool(np.isfinite(o).all()) and bool(ex.accept(o)) for o in outputs]
+    else:
+        same = [_same(ex.output, o, ref) for o, ref in zip(outputs, refs, strict=True)]
     if all(same):
         notes = []
         if ex.output == "quaternion" and ex.notes_if_negated and any(
                 np.abs(o - ref).max() > _TOL for o, ref in zip(outputs, refs, strict=True)):
             notes.append(ex.notes_if_negated)
-        return _result(ex, "correct", f"Correct on all {len(probes)} test inputs, "
-                       "including the edge cases.", notes=notes)
+        text = "Correct." if ex.kind == "value" else (
+            f"Correct on all {len(probes)} test inputs, including the edge cases.")
+        return _result(ex, "correct", text, notes=notes)
     diagnosis = _diagnose_outputs(ex, outputs, probes, refs)
     if diagnosis is not None:
         return _result(ex, "incorrect", diagnosis.message, diagnosis.key, attempt=attempt)
@@ -404,6 +407,12 @@ def check(exercise_id: str, answer) -> Result:
         ``max_score`` and a ``message`` naming the mistake.  Never raises because of
         the answer; an unknown ``exercise_id`` is a ValueError listing the valid ids.
 
+    Notes
+    -----
+    For CI only: with the environment variable ``ORIENTLAB_EXPECT`` set to a status
+    (``correct`` for the source notebooks, ``not-attempted`` for the release), a check
+    whose status differs raises AssertionError, so nbval fails the notebook.
+
     Examples
     --------
     >>> import orientlab
@@ -419,6 +428,10 @@ def check(exercise_id: str, answer) -> Result:
                          f"expected {ex.expects}.")
     if result.status == "incorrect":
         _attempts[ex.id] = attempt
+    expected = os.environ.get("ORIENTLAB_EXPECT")
+    if expected and result.status != expected:
+        raise AssertionError(f"ORIENTLAB_EXPECT={expected}: {ex.id} is {result.status}: "
+                             f"{result.message}")
     return result
 
 
@@ -431,6 +444,12 @@ def _check(ex: Exercise, answer, attempt: int) -> Result:
         return judge_tree(ex, tree, attempt)
     if answer is Ellipsis:
         return _result(ex, "not-attempted", f"Not attempted yet: define {ex.expects}.")
+    if ex.kind == "value":
+        try:
+            records = [{"ok": to_nested(answer)}]
+        except AnswerError as exc:
+            return _result(ex, "invalid", f"Expected {ex.expects}: {exc}.")
+        return judge_outputs(ex, records, attempt)
     if not callable(answer):
         return _result(ex, "invalid", f"Expected {ex.expects}; got a {type(answer).__name__}, "
                        "which cannot be called.")

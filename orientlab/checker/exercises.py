@@ -48,7 +48,7 @@ class Exercise:
     notebook: str
     variable: str
     points: float
-    kind: str                    # "sympy" or "function"
+    kind: str                    # "sympy", "function" or "value" (a numeric answer)
     expects: str                 # what the answer must be, in words
     reference: Callable          # sympy: () -> Matrix; function: (*args) -> output
     output: str = "matrix"       # function exercises: matrix, vector, quaternion (sign-free),
@@ -59,6 +59,7 @@ class Exercise:
     diagnoses: tuple = ()
     hints: tuple = ()
     notes_if_negated: str = ""
+    accept: Callable | None = None   # value exercises: any answer with accept(output) is correct
 
     def summary(self) -> dict:
         """The public description: id, notebook, variable, points, kind, what it expects."""
@@ -470,6 +471,55 @@ _EXERCISES = [
                       "the scalar.", variant=lambda q, x: ol.quat_rotate(ol.quat_from_xyzw(q), x)),
         ),
         hints=("Embed x as p = (0, x), compute q p q* with your quat_mult and return the vector part.",),
+    ),
+]
+
+def _value_probe():
+    return [Probe("your matrix", ())]
+
+
+def _is_reflection(M):
+    return np.abs(M.T @ M - np.eye(3)).max() <= 1e-9 and np.linalg.det(M) < 0
+
+
+def _det_plus(outputs, probes):
+    return ol.is_rotation_matrix(outputs[0])
+
+
+_EXERCISES += [
+    Exercise(
+        id="intro.identity", notebook="00-how-this-workbook-works", variable="I", points=0,
+        kind="value", expects="the 3x3 rotation matrix that rotates nothing (a numpy array)",
+        reference=lambda: np.eye(3), output="matrix", probes=_value_probe,
+        diagnoses=(Diagnosis("not orthonormal", "This matrix is not a rotation: R^T R must be 1.",
+                             test=_not_orthonormal),),
+        hints=("np.eye(3)",),
+    ),
+    Exercise(
+        id="so3.reflection", notebook="01-orientation-and-so3", variable="F", points=1, kind="value",
+        expects="a 3x3 orthonormal matrix with det = -1 (any one)",
+        reference=lambda: np.diag([1.0, 1.0, -1.0]), output="matrix", probes=_value_probe,
+        accept=_is_reflection,
+        diagnoses=(
+            Diagnosis("rotation", "This matrix is orthonormal with det = +1: a rotation, not a "
+                      "reflection. Flip the sign of one column.", test=_det_plus),
+            Diagnosis("not orthonormal", "This matrix is not orthonormal: R R^T is not the identity, "
+                      "so its det says nothing about reflections yet.", test=_not_orthonormal),
+        ),
+        hints=("A mirror in the xy plane sends z to -z.",),
+    ),
+    Exercise(
+        id="summary.inverse", notebook="07-comparison", variable="inverse", points=1,
+        kind="function", expects="a function inverse(R_ab) returning R_ba (a 3x3 array)",
+        reference=lambda R: R.T, output="matrix",
+        probes=lambda: [Probe("a random rotation", (R,)) for R in _rotations("inverse", 5)],
+        diagnoses=(
+            Diagnosis("identity", "You returned R_ab itself; the inverse undoes it: R_ba R_ab = 1.",
+                      variant=lambda R: R),
+            Diagnosis("elementwise", "1 / R inverts every entry; the inverse of a rotation is its "
+                      "transpose.", variant=lambda R: 1 / R),
+        ),
+        hints=("For an orthonormal matrix R^-1 = R^T.",),
     ),
 ]
 
