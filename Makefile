@@ -1,11 +1,13 @@
 # orientlab: two commands do all the set-up on a machine that has only Python 3.
 #   make lab    create .venv if needed and open the workbook in JupyterLab
 #   make test   create .venv if needed, lint, run every test and execute every notebook
+#   make release / make grade SUBMISSIONS=folder   the instructor tools (see README)
 PYTHON ?= python3
 VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed-stamp
 PIP    := $(BIN)/python -m pip --disable-pip-version-check -q
+NBVAL  := $(BIN)/python -m pytest --nbval-lax --nbval-current-env -p no:cacheprovider -q
 export MPLBACKEND := Agg
 
 # Jupyter refuses to run as root without --allow-root (containers and CI run as root).
@@ -32,13 +34,30 @@ lint: $(STAMP)
 unit: $(STAMP)
 	$(BIN)/python -m pytest --doctest-modules orientlab tests
 
+# Every source notebook runs with every check correct; the release runs with every check
+# "not attempted" (ORIENTLAB_EXPECT turns any other status into a failing cell).
 notebooks: $(STAMP)
-	ORIENTLAB_EXPECT=correct $(BIN)/python -m pytest --nbval-lax --nbval-current-env -p no:cacheprovider notebooks
+	ORIENTLAB_EXPECT=correct $(NBVAL) notebooks
+	rm -rf build/release-test
+	$(BIN)/orientlab release --source notebooks --out build/release-test
+	ORIENTLAB_EXPECT=not-attempted $(NBVAL) build/release-test
+	rm -rf build/release-test
 
 test: lint unit notebooks
 
 bench: $(STAMP)
 	$(BIN)/python bench/bench_numeric.py
+	$(BIN)/python bench/accuracy.py
+	$(BIN)/python bench/bench_checker.py
+
+# Instructor tools: the student version of the notebooks, and grading a folder of submissions.
+release: $(STAMP)
+	$(BIN)/orientlab release --source notebooks --out release
+
+SUBMISSIONS ?= submissions
+JOBS ?= 2
+grade: $(STAMP)
+	$(BIN)/orientlab grade $(SUBMISSIONS) --jobs $(JOBS)
 
 clean:
 	rm -rf $(VENV) .pytest_cache .hypothesis build *.egg-info

@@ -1,0 +1,5 @@
+import sys
+
+from orientlab.grading.cli import main
+
+sys.exit(main())

@@ -1,0 +1,1 @@
+"""Instructor tools: ``orientlab release`` and ``orientlab grade``."""

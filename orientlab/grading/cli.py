@@ -1,0 +1,87 @@
+"""The ``orientlab`` command: a thin layer over :func:`release.main` and :func:`grade.main`."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from . import grade, release
+
+GRADE_HELP = """\
+Grade SUBMISSIONS/<student>/<notebook>.ipynb (notebook names as released).
+
+Each notebook runs in its own fresh kernel, in a scratch copy of the student's folder, with a
+per-cell timeout, a per-notebook timeout and a memory limit. Answers are read back as data and
+judged in this process by the checker; nothing the kernel prints or stores is believed.
+
+Writes a SQLite gradebook (re-runs skip unchanged submissions; --force re-grades), a CSV with one
+row per student (one column per exercise, total, max, and notes with the reasons for points lost
+other than wrong answers: timeout, dead kernel, missing notebook, invalid file), one feedback file
+per student (Markdown: each exercise's status and the checker's message, never a reference answer
+or a hidden input) and optionally Gradescope's results.json.
+
+Exit status 0 when the run completed, whatever the students scored; 2 when the grader itself could
+not run (bad arguments, unwritable outputs).
+"""
+
+RELEASE_HELP = """\
+Build the student notebooks: every ### BEGIN SOLUTION .. ### END SOLUTION region becomes a stub
+that assigns `...` (`return ...` inside a function), hidden-test regions
+(### BEGIN HIDDEN TESTS .. ### END HIDDEN TESTS) are removed, outputs and execution counts are
+cleared. Fails, naming the notebook and cell, if any text of a solution would survive.
+"""
+
+
+def build_parser() -> argparse.ArgumentParser:
+    d = grade.DEFAULTS
+    parser = argparse.ArgumentParser(prog="orientlab", description="orientlab instructor tools")
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    r = sub.add_parser("release", help="build the student notebooks", description=RELEASE_HELP,
+                       formatter_class=argparse.RawDescriptionHelpFormatter)
+    r.add_argument("--source", default=release.DEFAULT_SOURCE,
+                   help=f"folder of source notebooks (default: {release.DEFAULT_SOURCE})")
+    r.add_argument("--out", default=release.DEFAULT_OUT,
+                   help=f"folder for the release notebooks (default: {release.DEFAULT_OUT})")
+
+    g = sub.add_parser("grade", help="grade a folder of submissions", description=GRADE_HELP,
+                       formatter_class=argparse.RawDescriptionHelpFormatter)
+    g.add_argument("submissions", metavar="SUBMISSIONS", help="folder with one sub-folder per student")
+    g.add_argument("--db", default=d["db"], help=f"SQLite gradebook (default: {d['db']})")
+    g.add_argument("--csv", default=d["csv"], help=f"CSV export (default: {d['csv']})")
+    g.add_argument("--feedback", default=d["feedback"],
+                   help=f"folder for per-student feedback (default: {d['feedback']})")
+    g.add_argument("--gradescope", default=d["gradescope"], metavar="RESULTS_JSON",
+                   help="also write Gradescope's results.json here")
+    g.add_argument("--jobs", type=int, default=d["jobs"], help=f"parallel workers (default: {d['jobs']})")
+    g.add_argument("--cell-timeout", type=float, default=d["cell_timeout"], metavar="S",
+                   help=f"seconds per cell (default: {d['cell_timeout']:g})")
+    g.add_argument("--timeout", type=float, default=d["timeout"], metavar="S",
+                   help=f"seconds per notebook (default: {d['timeout']:g})")
+    g.add_argument("--memory", type=int, default=d["memory"], metavar="MB",
+                   help=f"memory limit of each kernel in MB (default: {d['memory']}; 0 = none)")
+    g.add_argument("--force", action="store_true", help="re-grade submissions whose hash is unchanged")
+    return parser
+
+
+def main(argv=None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        if args.command == "release":
+            written = release.main(source=args.source, out=args.out)
+            print(f"released {len(written)} notebooks into {args.out}")
+        else:
+            summary = grade.main(submissions=args.submissions, db=args.db, csv=args.csv,
+                                 feedback=args.feedback, gradescope=args.gradescope, jobs=args.jobs,
+                                 cell_timeout=args.cell_timeout, timeout=args.timeout,
+                                 memory=args.memory, force=args.force)
+            print(f"graded {summary['graded']} notebooks ({summary['skipped']} unchanged, skipped; "
+                  f"{summary['problems']} with problems); gradebook {args.db}, CSV {args.csv}")
+    except (release.ReleaseError, grade.GradingError) as exc:
+        print(f"orientlab {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
