@@ -25,8 +25,9 @@ $(STAMP): pyproject.toml requirements.txt
 
 venv: $(STAMP)
 
+# LAB_ARGS for extra JupyterLab options, e.g. make lab LAB_ARGS="--ip=0.0.0.0 --port=8890"
 lab: $(STAMP)
-	$(BIN)/jupyter lab --notebook-dir=notebooks --ServerApp.open_browser=False $(ROOT_FLAG)
+	$(BIN)/jupyter lab --notebook-dir=notebooks --ServerApp.open_browser=False $(ROOT_FLAG) $(LAB_ARGS)
 
 lint: $(STAMP)
 	$(BIN)/ruff check orientlab tests bench
