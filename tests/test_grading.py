@@ -119,6 +119,13 @@ def build_class(root: Path, marker: Path) -> dict:
         "    if p.resolve() != pathlib.Path.cwd().resolve():\n"
         "        shutil.rmtree(p, ignore_errors=True) if p.is_dir() else p.unlink()\n"
         "pathlib.Path('../i-was-here').write_text('x')"))
+    put("func_loop", "03-points-and-composition", replace_answer(
+        source("03-points-and-composition"), "compose",
+        "def compose(R_ab, R_bc):\n    while True:\n        pass"))
+    put("stubborn", "03-points-and-composition", replace_answer(
+        source("03-points-and-composition"), "compose",
+        "def compose(R_ab, R_bc):\n    while True:\n        try:\n            pass\n"
+        "        except BaseException:\n            pass"))
     (root / "README-keep.txt").write_text("the instructor's file next to the submissions")
     return {}
 
@@ -209,6 +216,15 @@ def test_dead_kernel_keeps_points_earned_before(graded, student, notebook, befor
     assert all(s[e]["score"] == 0 for e in after)
     status, reason = submission(graded, student, notebook)
     assert status == "partial" and "kernel died" in reason
+
+
+@pytest.mark.parametrize("student", ["func_loop", "stubborn"])
+def test_a_function_that_never_returns_costs_only_its_exercise(graded, student):
+    s = scores(graded, student)
+    assert s["composition.compose"]["status"] == "incorrect"
+    assert "did not finish" in s["composition.compose"]["message"]
+    assert s["composition.point"]["status"] == "correct"
+    assert s["composition.normalize"]["status"] == "correct"
 
 
 def test_printing_megabytes_is_harmless(graded):

@@ -15,7 +15,7 @@ from scipy.spatial.transform import Rotation
 import orientlab as ol
 
 N = 10_000
-N_T3D = 2_000  # transforms3d works on one rotation per call
+N_T3D = N  # transforms3d works on one rotation per call: a Python loop
 
 
 @pytest.fixture(scope="module")
@@ -53,7 +53,7 @@ def test_euler_both_ways(seq, R):
     assert np.abs(angles[far] - ref[far]).max() < 1e-10
     assert np.abs(ol.matrix_from_euler(ref, seq) - Rotation.from_euler(seq, ref).as_matrix()).max() < 1e-14
     axes = _t3d_axes(seq)
-    for n in range(0, N, N // 500):
+    for n in range(N):
         assert np.allclose(ol.matrix_from_euler(angles[n], seq), t3d.euler.euler2mat(*angles[n], axes),
                            atol=1e-14)
         assert np.allclose(t3d.euler.euler2mat(*t3d.euler.mat2euler(R[n], axes), axes), R[n], atol=1e-12)

@@ -243,3 +243,21 @@ def _int(rest, i) -> int:
     if not (s.lstrip("-").isdigit()):
         raise AnswerError("malformed integer in expression tree")
     return int(s)
+
+
+def answer_tree(answer):
+    """A sympy answer as a tree; a 3x3 nested list of expressions is read entry by entry.
+
+    ``...`` gives ``"not-attempted"``.  Raises AnswerError.
+    """
+    if answer is Ellipsis:
+        return "not-attempted"
+    if isinstance(answer, (list, tuple)) and len(answer) == 3:
+        import sympy as sp
+
+        try:
+            rows = [[from_tree(to_tree(x)) for x in row] for row in answer]
+            return to_tree(sp.Matrix(rows))
+        except (AnswerError, TypeError, ValueError):
+            pass
+    return to_tree(answer)

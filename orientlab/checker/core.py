@@ -14,22 +14,16 @@ from __future__ import annotations
 
 import math
 import os
-import signal
-import threading
-import traceback
 import warnings
-from contextlib import contextmanager
 
 import numpy as np
 
 import orientlab as ol
 
-from .coerce import AnswerError, from_tree, to_float_array, to_nested, to_tree
+from .coerce import AnswerError, answer_tree, from_tree, to_float_array, to_nested
 from .exercises import REGISTRY, Exercise
+from .probes import CALL_TIME_LIMIT, CallTimeout, run_probes, time_limit  # noqa: F401
 from .result import Result
-
-#: Seconds one call of a student's function may take in a check.
-CALL_TIME_LIMIT = 2.0
 
 _SHAPES = {"matrix": ((3, 3), "a 3x3 matrix"), "vector": ((3,), "a 3-vector"),
            "quaternion": ((4,), "a quaternion [q0, q1, q2, q3]"),
@@ -49,84 +43,6 @@ def _exercise(exercise_id) -> Exercise:
         known = ", ".join(REGISTRY)
         raise ValueError(f"Unknown exercise id {exercise_id!r}; the exercises are: {known}")
     return REGISTRY[exercise_id]
-
-
-# --- calling student functions ---------------------------------------------------------
-
-class CallTimeout(Exception):
-    """A student's function ran past its time limit."""
-
-
-@contextmanager
-def time_limit(seconds: float):
-    """Raise CallTimeout in the block after ``seconds`` (main thread, POSIX); else no limit."""
-    usable = hasattr(signal, "setitimer") and threading.current_thread() is threading.main_thread()
-    if not usable or seconds is None:
-        yield
-        return
-
-    def on_alarm(signum, frame):
-        raise CallTimeout(f"took longer than {seconds:g} s")
-
-    previous = signal.signal(signal.SIGALRM, on_alarm)
-    signal.setitimer(signal.ITIMER_REAL, seconds)
-    try:
-        yield
-    finally:
-        signal.setitimer(signal.ITIMER_REAL, 0)
-        signal.signal(signal.SIGALRM, previous)
-
-
-def run_probes(func, probe_args, seconds: float = CALL_TIME_LIMIT) -> list:
-    """Call ``func`` on each argument tuple; return plain data, one record per call.
-
-    Records: ``{"ok": nested floats}``, ``{"not_attempted": True}`` (the function
-    returned ``...``), ``{"error": "ExcType: message"}`` or ``{"invalid": message}``
-    (the result could not be read as numbers).  Arguments are fresh copies, so a
-    function that modifies its inputs changes nothing else.
-    """
-    out = []
-    for args in probe_args:
-        if out and str(out[-1].get("error", "")).startswith("timeout"):
-            out.append({"error": "skipped after a timeout"})
-            continue
-        fresh = tuple(np.array(a, dtype=float) if isinstance(a, np.ndarray) else a for a in args)
-        try:
-            with time_limit(seconds), warnings.catch_warnings():
-                warnings.simplefilter("ignore", ol.GimbalLockWarning)
-                value = func(*fresh)
-        except CallTimeout as exc:
-            out.append({"error": f"timeout: {exc}"})
-            continue
-        except RecursionError:
-            out.append({"error": "RecursionError: maximum recursion depth exceeded"})
-            continue
-        except BaseException as exc:  # noqa: BLE001 - a student's function may raise anything
-            if isinstance(exc, KeyboardInterrupt):
-                raise
-            out.append({"error": _exception_text(exc)})
-            continue
-        if value is Ellipsis:
-            out.append({"not_attempted": True})
-            continue
-        try:
-            out.append({"ok": to_nested(value)})
-        except AnswerError as exc:
-            out.append({"invalid": str(exc)})
-        except Exception as exc:  # noqa: BLE001 - reading a hostile object
-            out.append({"invalid": f"could not read the result ({type(exc).__name__})"})
-    return out
-
-
-def _exception_text(exc: BaseException) -> str:
-    name = type(exc).__name__
-    try:
-        text = str(exc)
-    except Exception:  # noqa: BLE001
-        text = ""
-    frames = traceback.extract_tb(exc.__traceback__)
-    where = f" (line {frames[-1].lineno})" if frames else ""
-    return f"{name}: {text[:200]}{where}" if text else f"{name}{where}"
 
 
 # --- comparing ------------------------------------------------------------------------
@@ -374,21 +290,6 @@ def _prove(ex, M, ref, order):
 
 
 # --- the student's entry point --------------------------------------------------------
-
-def answer_tree(answer):
-    """The sympy answer as a tree, ``"not-attempted"`` for ``...``; raises AnswerError."""
-    if answer is Ellipsis:
-        return "not-attempted"
-    if isinstance(answer, (list, tuple)) and len(answer) == 3:
-        import sympy as sp
-
-        try:  # a nested list of expressions: read each entry through the tree
-            rows = [[from_tree(to_tree(x)) for x in row] for row in answer]
-            return to_tree(sp.Matrix(rows))
-        except (AnswerError, TypeError, ValueError):
-            pass
-    return to_tree(answer)
-
 
 def check(exercise_id: str, answer) -> Result:
     """Check a student's answer to one exercise.

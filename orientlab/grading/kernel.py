@@ -29,6 +29,7 @@ from nbclient import NotebookClient
 from nbclient.exceptions import CellTimeoutError, DeadKernelError
 
 from ..checker import coerce as _coerce
+from ..checker import probes as _probes
 from ..checker.exercises import REGISTRY, Exercise
 
 #: Largest JSON payload accepted from a kernel (bytes).
@@ -36,97 +37,23 @@ MAX_PAYLOAD = 8_000_000
 #: Output kept from the extraction cell; student cells keep none.
 _MAX_KEPT_OUTPUT = MAX_PAYLOAD + 1_000_000
 
-# Code run inside the kernel.  It is self-contained (the coerce module's source and a
-# runner), so a student who patched orientlab in the kernel changes only their own data.
-_RUNNER = r'''
-def _orientlab_extract(user_ns, spec, nonce, seconds):
-    import builtins, json, signal, threading, warnings
-    import numpy as np
-
-    class _Timeout(BaseException):
-        pass
-
-    def _call(func, args):
-        def on_alarm(signum, frame):
-            raise _Timeout()
-        main = threading.current_thread() is threading.main_thread()
-        if main:
-            previous = signal.signal(signal.SIGALRM, on_alarm)
-            signal.setitimer(signal.ITIMER_REAL, seconds)
-        try:
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore")
-                return func(*args)
-        finally:
-            if main:
-                signal.setitimer(signal.ITIMER_REAL, 0)
-                signal.signal(signal.SIGALRM, previous)
-
-    out = {}
-    for item in spec:
-        name, kind = item["variable"], item["kind"]
-        if name not in user_ns:
-            out[item["id"]] = {"missing": True}
-            continue
-        value = user_ns[name]
-        try:
-            if value is Ellipsis:
-                out[item["id"]] = {"not_attempted": True}
-            elif kind == "sympy":
-                out[item["id"]] = {"tree": answer_tree(value)}
-            elif kind == "value":
-                out[item["id"]] = {"records": [{"ok": to_nested(value)}]}
-            elif not callable(value):
-                out[item["id"]] = {"invalid": "not a function: a " + type(value).__name__}
-            else:
-                records = []
-                for args in item["probes"]:
-                    if records and "timeout" in records[-1].get("error", ""):
-                        records.append({"error": "skipped after a timeout"})
-                        continue
-                    args = [np.array(a, dtype=float) if isinstance(a, list) else a for a in args]
-                    try:
-                        result = _call(value, args)
-                    except _Timeout:
-                        records.append({"error": "timeout: took longer than %g s" % seconds})
-                        continue
-                    except BaseException as exc:
-                        if isinstance(exc, KeyboardInterrupt):
-                            raise
-                        records.append({"error": type(exc).__name__ + ": " + str(exc)[:200]})
-                        continue
-                    if result is Ellipsis:
-                        records.append({"not_attempted": True})
-                        continue
-                    try:
-                        records.append({"ok": to_nested(result)})
-                    except BaseException as exc:
-                        records.append({"invalid": str(exc)[:200]})
-                out[item["id"]] = {"records": records}
-        except AnswerError as exc:
-            out[item["id"]] = {"invalid": str(exc)[:300]}
-        except BaseException as exc:
-            if isinstance(exc, KeyboardInterrupt):
-                raise
-            out[item["id"]] = {"invalid": "could not read the answer (" + type(exc).__name__ + ")"}
-    text = json.dumps(out, allow_nan=True)
-    builtins.print(nonce + text + nonce)
-
-
-def answer_tree(answer):
-    if isinstance(answer, (list, tuple)) and len(answer) == 3:
-        import sympy as sp
-        try:
-            return to_tree(sp.Matrix([[from_tree(to_tree(x)) for x in row] for row in answer]))
-        except (AnswerError, TypeError, ValueError):
-            pass
-    return to_tree(answer)
+# Code run inside the kernel: the coerce and probes modules' own sources (self-contained), so
+# a student who patched orientlab in the kernel changes only their own data.
+_EXTRACT = r'''
+def extract(user_ns, item, nonce):
+    import builtins, json
+    if item["variable"] not in user_ns:
+        data = {"missing": True}
+    else:
+        data = read_answer(user_ns[item["variable"]], item["kind"], item.get("probes", []),
+                           item["seconds"])
+    builtins.print(nonce + json.dumps(data, allow_nan=True) + nonce)
 '''
 
 
-def kernel_source() -> str:
-    """The self-contained source executed in the kernel to extract answers."""
-    return inspect.getsource(_coerce) + "\n" + _RUNNER
+def kernel_sources() -> list[str]:
+    """The sources executed (each on its own) in the kernel to read answers back."""
+    return [inspect.getsource(_coerce), inspect.getsource(_probes), _EXTRACT]
 
 
 def _probe_json(a):
@@ -135,25 +62,27 @@ def _probe_json(a):
     return float(a) if isinstance(a, (int, float, np.floating)) else a
 
 
-def extraction_spec(exercises: list[Exercise]) -> list[dict]:
-    """What the extraction cell asks for: variables, kinds and (for functions) the inputs."""
+def extraction_spec(exercises: list[Exercise], call_seconds: float) -> list[dict]:
+    """What the extraction cells ask for: variables, kinds and (for functions) the inputs."""
     spec = []
     for ex in exercises:
-        item = {"id": ex.id, "variable": ex.variable, "kind": ex.kind}
+        item = {"id": ex.id, "variable": ex.variable, "kind": ex.kind, "seconds": call_seconds}
         if ex.kind == "function":
             item["probes"] = [[_probe_json(a) for a in p.args] for p in ex.probes()]
         spec.append(item)
     return spec
 
 
-def extraction_code(spec: list[dict], nonce: str, seconds: float) -> str:
-    return (
-        "__import__('builtins').exec(" + repr(kernel_source()) + ", "
-        "_orientlab_ns := {'__name__': '_orientlab_extract'})\n"
-        "_orientlab_ns['_orientlab_extract'](globals(), __import__('json').loads("
-        + repr(json.dumps(spec)) + f"), {nonce!r}, {float(seconds)!r})\n"
-        "del _orientlab_ns"
-    )
+def loader_code() -> str:
+    """A cell that loads the extraction sources into a private namespace of the kernel."""
+    execs = "".join(f"__import__('builtins').exec({src!r}, _orientlab_ns)\n" for src in kernel_sources())
+    return "_orientlab_ns = {'__name__': '_orientlab_extract'}\n" + execs
+
+
+def extraction_code(item: dict, nonce: str) -> str:
+    """A cell that prints one answer as JSON between two copies of ``nonce``."""
+    return (f"_orientlab_ns['extract'](globals(), __import__('json').loads({json.dumps(item)!r}), "
+            f"{nonce!r})")
 
 
 class _QuietClient(NotebookClient):
@@ -200,111 +129,139 @@ def _kernel_env() -> dict:
     return env
 
 
-def _run_cells(nb, cells: list[int], workdir: Path, spec, *, cell_timeout, deadline,
-               memory_mb, call_seconds) -> tuple[dict | None, int | None, str | None]:
-    """Execute ``cells`` of ``nb`` then the extraction cell in one fresh kernel.
+@dataclass
+class _Session:
+    got: dict = field(default_factory=dict)   # exercise id -> data read back
+    failed_cell: int | None = None            # a student cell that timed out or killed the kernel
+    failed_item: str | None = None            # an exercise whose reading-back hung or crashed
+    reason: str | None = None
 
-    Returns (payload or None, index of the cell that failed fatally or None, reason).
-    """
+
+def _session(nb, cells: list[int], pending: list[dict], workdir: Path, *, cell_timeout, deadline,
+             memory_mb) -> _Session:
+    """One fresh kernel: run ``cells`` of ``nb``, then read back each pending answer."""
     client = _QuietClient(nb, timeout=cell_timeout, kernel_name="python3", allow_errors=True,
                           interrupt_on_timeout=False, startup_timeout=60,
                           resources={"metadata": {"path": str(workdir)}})
-    nonce = "@@" + secrets.token_hex(16) + "@@"
+    out = _Session()
     try:
         with client.setup_kernel(cwd=str(workdir), env=_kernel_env(), preexec_fn=_limits(memory_mb),
                                  stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL):
             for index in cells:
                 remaining = deadline - time.monotonic()
                 if remaining <= 0:
-                    return None, index, "notebook timeout"
+                    out.failed_cell, out.reason = index, "notebook timeout"
+                    return out
                 client.timeout = max(1, int(min(cell_timeout, remaining)))
                 try:
                     client.execute_cell(nb.cells[index], index)
                 except CellTimeoutError:
                     limit = "notebook timeout" if remaining < cell_timeout else "cell timeout"
-                    return None, index, f"{limit} in cell {index}"
+                    out.failed_cell, out.reason = index, f"{limit} in cell {index}"
+                    return out
                 except DeadKernelError:
-                    return None, index, f"kernel died in cell {index}"
+                    out.failed_cell, out.reason = index, f"kernel died in cell {index}"
+                    return out
                 nb.cells[index].outputs = []
-            extract = nbformat.v4.new_code_cell(extraction_code(spec, nonce, call_seconds))
-            nb.cells.append(extract)
             client.keep_output = True
-            remaining = deadline - time.monotonic()
-            client.timeout = max(5, int(min(max(cell_timeout, 5 * call_seconds * 10), remaining + 30)))
-            try:
-                client.execute_cell(extract, len(nb.cells) - 1)
-            except CellTimeoutError:
-                return None, None, "timeout while reading the answers"
-            except DeadKernelError:
-                return None, None, "kernel died while reading the answers"
-            finally:
-                nb.cells.pop()
+            loader = nbformat.v4.new_code_cell(loader_code())
+            if not _execute_extra(client, nb, loader, 60):
+                out.reason = "the answers could not be read back from the kernel"
+                return out
+            for item in pending:
+                nonce = "@@" + secrets.token_hex(16) + "@@"
+                cell = nbformat.v4.new_code_cell(extraction_code(item, nonce))
+                budget = 10 + item["seconds"] * max(1, len(item.get("probes", [])))
+                if not _execute_extra(client, nb, cell, budget):
+                    out.failed_item = item["id"]
+                    out.reason = f"reading `{item['variable']}` back did not finish"
+                    return out
+                data = _parse(cell.outputs, nonce)
+                out.got[item["id"]] = data if data is not None else {
+                    "invalid": "the answer could not be read back from the kernel"}
     except DeadKernelError:
-        return None, None, "kernel died"
-    except RuntimeError as exc:  # kernel failed to start (e.g. memory limit too small)
-        return None, None, f"kernel could not start ({exc})"
-    return _parse(extract.outputs, nonce)
+        out.reason = out.reason or "kernel died"
+    except RuntimeError as exc:  # the kernel failed to start (e.g. memory limit too small)
+        out.reason = f"kernel could not start ({exc})"
+    return out
 
 
-def _parse(outputs, nonce):
+def _execute_extra(client, nb, cell, seconds) -> bool:
+    """Execute a grader cell after the notebook's cells; False if it hung or the kernel died."""
+    nb.cells.append(cell)
+    client.timeout = max(5, int(seconds))
+    try:
+        client.execute_cell(cell, len(nb.cells) - 1)
+        return True
+    except (CellTimeoutError, DeadKernelError):
+        return False
+    finally:
+        nb.cells.pop()
+
+
+def _parse(outputs, nonce) -> dict | None:
     text = "".join(o.get("text", "") for o in outputs if o.get("output_type") == "stream"
                    and o.get("name") == "stdout")
     parts = text.split(nonce)
-    if len(parts) != 3:
-        return None, None, "the answers could not be read back from the kernel"
-    body = parts[1]
-    if len(body) > MAX_PAYLOAD:
-        return None, None, "the answers are too large to read back"
+    if len(parts) != 3 or len(parts[1]) > MAX_PAYLOAD:
+        return None
     try:
-        payload = json.loads(body)
-    except ValueError:
-        return None, None, "the kernel sent back malformed answers"
-    if type(payload) is not dict:
-        return None, None, "the kernel sent back malformed answers"
-    return payload, None, None
+        data = json.loads(parts[1])
+    except (ValueError, RecursionError):
+        return None
+    return data if type(data) is dict else None
 
 
 def run_notebook(path: Path, exercises: list[Exercise], *, cell_timeout: float, timeout: float,
                  memory_mb: int, call_seconds: float = 2.0) -> RunReport:
-    """Execute a submitted notebook in a scratch copy of its folder and extract the answers.
+    """Execute a submitted notebook in a scratch copy of its folder and read back its answers.
 
     When the kernel dies, a cell times out or the notebook runs out of time, the notebook is
     run again in a fresh kernel up to the cell before the failure, so the answers given
-    before it still count; the reasons are reported.
+    before it still count.  An answer whose reading-back hangs (a function that ignores its
+    time limit) costs only that exercise.  The reasons are reported.
     """
     start = time.monotonic()
     report = RunReport()
     nb = nbformat.read(path, as_version=4)
-    code_cells = [i for i, c in enumerate(nb.cells) if c.cell_type == "code"]
+    cells = [i for i, c in enumerate(nb.cells) if c.cell_type == "code"]
     for c in nb.cells:
         if c.cell_type == "code":
             c.outputs, c.execution_count = [], None
-    spec = extraction_spec(exercises)
+    pending = extraction_spec(exercises, call_seconds)
+    payload: dict = {}
+    failures: dict[int, int] = {}
     scratch = Path(tempfile.mkdtemp(prefix="orientlab-grade-"))
     try:
-        cells = code_cells
-        for attempt in range(3):
-            workdir = scratch / f"run{attempt}" / "work"
+        for run in range(len(pending) + 4):
+            if not pending:
+                break
+            workdir = scratch / f"run{run}" / "work"
             workdir.parent.mkdir(parents=True)
             shutil.copytree(path.parent, workdir, symlinks=True,
                             ignore=shutil.ignore_patterns(".ipynb_checkpoints"))
-            deadline = time.monotonic() + timeout
-            payload, failed_at, reason = _run_cells(
-                nb, cells, workdir, spec, cell_timeout=cell_timeout, deadline=deadline,
-                memory_mb=memory_mb, call_seconds=call_seconds)
-            if reason:
-                report.reasons.append(reason)
-            if payload is not None:
-                report.payload = payload
-                break
-            # keep the answers given before the failure: replay only the cells before it
-            stop = failed_at if failed_at is not None else (cells[-1] if cells else None)
-            if stop is None:
-                break
-            before = [i for i in cells if i < stop]
-            if attempt >= 1 and before:
-                before = before[:-1]    # the kernel died after the failing cell: back off one more
-            cells = before
+            s = _session(nb, cells, pending, workdir, cell_timeout=cell_timeout,
+                         deadline=time.monotonic() + timeout, memory_mb=memory_mb)
+            payload.update(s.got)
+            if s.reason:
+                report.reasons.append(s.reason)
+            if s.failed_item is not None:
+                item = next(p for p in pending if p["id"] == s.failed_item)
+                payload[s.failed_item] = ({"records": [{"error": "timeout: reading the answer back "
+                                                        "did not finish"}] * len(item["probes"])}
+                                          if item["kind"] == "function" else
+                                          {"invalid": "reading the answer back did not finish"})
+            elif s.failed_cell is not None:
+                # keep the answers given before the failure: run only the cells before it; if the
+                # same cell fails again (the kernel died after it), leave that cell out as well
+                failures[s.failed_cell] = failures.get(s.failed_cell, 0) + 1
+                cells = [i for i in cells if i < s.failed_cell]
+                if failures[s.failed_cell] > 1 and cells:
+                    cells = cells[:-1]
+            elif not s.got:
+                break       # the kernel could not start, or died reading answers back
+            pending = [p for p in pending if p["id"] not in payload]
+        report.payload = payload
     finally:
         shutil.rmtree(scratch, ignore_errors=True)
     report.seconds = time.monotonic() - start
