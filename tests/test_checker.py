@@ -66,6 +66,29 @@ def _rpy_nan_at_lock(R):
                 -np.arcsin(R[2, 0]), np.arctan2(R[1, 0], R[0, 0]))
 
 
+def _axis_angle_symmetric(R):
+    w = ol.vee(0.5 * (R - R.T))
+    phi = np.arctan2(np.linalg.norm(w), 0.5 * (np.trace(R) - 1))
+    if np.sin(phi) > 1e-6:
+        return list(w / np.linalg.norm(w)), phi
+    B = 0.5 * (R + R.T) - np.cos(phi) * np.eye(3)
+    v = B[:, np.argmax(np.diag(B))]
+    v = v / np.linalg.norm(v)
+    return (-v if w @ v < 0 else v), phi
+
+
+def _axis_angle_naive(R):
+    phi = np.arccos(np.clip((np.trace(R) - 1) / 2, -1, 1))
+    return ol.vee(R - R.T) / (2 * np.sin(phi)), phi
+
+
+def _axis_angle_nan(R):
+    phi = np.arccos(np.clip((np.trace(R) - 1) / 2, -1, 1))
+    s = np.sin(phi) if np.sin(phi) > 1e-14 else 0.0
+    with np.errstate(all="ignore"):
+        return ol.vee(R - R.T) / (2 * s), phi
+
+
 def _rodrigues_hand(axis, angle):
     v = np.asarray(axis) / np.linalg.norm(axis)
     K = np.array([[0, -v[2], v[1]], [v[2], 0, -v[0]], [-v[1], v[0], 0]])
@@ -118,6 +141,10 @@ CORRECT = {
                                    lambda a, t: -ol.quat_from_axis_angle(a, t)],
     "quaternion.rotate": [ol.quat_rotate, _rotate_via_product,
                           lambda q, x: ol.matrix_from_quat(q) @ x],
+    "axis_angle.from_matrix": [ol.axis_angle_from_matrix, _axis_angle_symmetric,
+                               lambda R: tuple(-x for x in ol.axis_angle_from_matrix(R)),
+                               lambda R: (ol.axis_angle_from_matrix(R)[0],
+                                          ol.axis_angle_from_matrix(R)[1] + 2 * np.pi)],
     "intro.identity": [[[1, 0, 0], [0, 1, 0], [0, 0, 1]], np.eye(3, dtype=int)],
     "so3.reflection": [np.diag([-1.0, 1, 1]), -np.eye(3), ol.rot_z(0.3) @ np.diag([1, 1, -1])],
     "summary.inverse": [np.linalg.inv, lambda R: R.T.copy(), lambda R: ol.matrix_from_quat(
@@ -167,6 +194,14 @@ MISTAKES = [
     ("quaternion.from_axis_angle", lambda a, t: 2 * _qaa_hand(a, t), "unnormalised quaternion"),
     ("quaternion.rotate", lambda q, x: _rotate_via_product(ol.quat_conjugate(q), x), "conjugate"),
     ("quaternion.rotate", lambda q, x: ol.quat_rotate(ol.quat_from_xyzw(q), x), "scalar-last"),
+    ("axis_angle.from_matrix", _axis_angle_naive, "wrong at pi"),
+    ("axis_angle.from_matrix", _axis_angle_nan, "nan at pi"),
+    ("axis_angle.from_matrix", lambda R: (ol.vee(0.5 * (R - R.T)), ol.axis_angle_from_matrix(R)[1]),
+     "unnormalised axis"),
+    ("axis_angle.from_matrix", lambda R: (ol.axis_angle_from_matrix(R)[0],
+                                          np.degrees(ol.axis_angle_from_matrix(R)[1])), "degrees"),
+    ("axis_angle.from_matrix", lambda R: ol.axis_angle_from_matrix(R.T), "transpose"),
+    ("euler.rpy_from_matrix", lambda R: ol.euler_from_matrix(R, "XYZ"), "intrinsic vs extrinsic"),
     ("intro.identity", np.ones((3, 3)), "not orthonormal"),
     ("so3.reflection", ol.rot_x(0.2), "rotation"),
     ("so3.reflection", np.diag([1.0, 2.0, -1.0]), "not orthonormal"),

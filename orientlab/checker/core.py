@@ -28,7 +28,8 @@ from .result import Result
 _SHAPES = {"matrix": ((3, 3), "a 3x3 matrix"), "vector": ((3,), "a 3-vector"),
            "quaternion": ((4,), "a quaternion [q0, q1, q2, q3]"),
            "quaternion-exact": ((4,), "a quaternion [q0, q1, q2, q3]"),
-           "rpy": ((3,), "three angles (roll, pitch, yaw)")}
+           "rpy": ((3,), "three angles (roll, pitch, yaw)"),
+           "axis-angle": ((4,), "a pair (axis, angle)")}
 
 _attempts: dict[str, int] = {}
 
@@ -64,21 +65,41 @@ def _same(kind: str, a: np.ndarray, b: np.ndarray) -> bool:
         A = ol.matrix_from_rpy(*a)
         B = ol.matrix_from_rpy(*b)
         return float(ol.angle_between(A, B)) <= _TOL
+    if kind == "axis-angle":   # (v, phi) ~ (-v, -phi) ~ (v, phi + 2 pi): compare the rotations
+        axis, angle = a[:3], a[3]
+        if abs(np.linalg.norm(axis) - 1.0) > 1e-6:
+            return False
+        A = ol.matrix_from_axis_angle(axis, angle)
+        return float(ol.angle_between(A, ol.matrix_from_axis_angle(b[:3], b[3]))) <= _TOL
     return np.abs(a - b).max() <= _TOL * max(1.0, np.abs(b).max())
+
+
+def _flatten_axis_angle(value):
+    """``[[v1, v2, v3], phi]`` (an (axis, angle) pair as plain data) -> ``[v1, v2, v3, phi]``."""
+    if type(value) is list and len(value) == 2 and type(value[0]) is list and type(value[1]) is float:
+        return [*value[0], value[1]]
+    return value
 
 
 def _reference_outputs(ex: Exercise, probes) -> list:
     shape = _SHAPES[ex.output][0]
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", ol.GimbalLockWarning)
-        return [np.asarray(ex.reference(*p.args), dtype=float).reshape(shape) for p in probes]
+        return [np.asarray(_plain(ex.reference(*p.args)), dtype=float).reshape(shape) for p in probes]
+
+
+def _plain(value):
+    """A reference output as one flat array (an (axis, angle) pair becomes four numbers)."""
+    if isinstance(value, tuple) and len(value) == 2 and np.ndim(value[0]) == 1:
+        return np.r_[value[0], value[1]]
+    return value
 
 
 def _variant_outputs(diag, probes):
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", ol.GimbalLockWarning)
-            return [np.asarray(diag.variant(*p.args), dtype=float) for p in probes]
+            return [np.asarray(_plain(diag.variant(*p.args)), dtype=float) for p in probes]
     except Exception:  # noqa: BLE001 - a variant undefined at an edge input
         return None
 
@@ -121,8 +142,11 @@ def judge_outputs(ex: Exercise, records: list, attempt: int = 0) -> Result:
         if "invalid" in r:
             return _result(ex, "invalid", f"For {p.label} your function returned something "
                            f"that is not {what}: {r['invalid']}.")
+        value = r.get("ok")
+        if ex.output == "axis-angle":
+            value = _flatten_axis_angle(value)
         try:
-            outputs.append(to_float_array(r.get("ok"), shape, what))
+            outputs.append(to_float_array(value, shape, what))
         except AnswerError as exc:
             extra = ""
             if ex.output == "vector" and "(4,)" in str(exc):
@@ -142,7 +166,7 @@ def judge_outputs(ex: Exercise, records: list, attempt: int = 0) -> Result:
         text = "Correct." if ex.kind == "value" else (
             f"Correct on all {len(probes)} test inputs, including the edge cases.")
         return _result(ex, "correct", text, notes=notes)
-    diagnosis = _diagnose_outputs(ex, outputs, probes, refs)
+    diagnosis = _diagnose_outputs(ex, outputs, probes, refs, [not x for x in same])
     if diagnosis is not None:
         return _result(ex, "incorrect", diagnosis.message, diagnosis.key, attempt=attempt)
     nan = [p.label for o, p in zip(outputs, probes, strict=True) if not np.isfinite(o).all()]
@@ -155,11 +179,11 @@ def judge_outputs(ex: Exercise, records: list, attempt: int = 0) -> Result:
                    f"right for {len(probes) - len(wrong)}.", "unknown", attempt=attempt)
 
 
-def _diagnose_outputs(ex, outputs, probes, refs):
+def _diagnose_outputs(ex, outputs, probes, refs, wrong):
     for diag in ex.diagnoses:
         if diag.test is not None:
             try:
-                if diag.test(outputs, probes):
+                if diag.test(outputs, probes, wrong):
                     return diag
             except Exception:  # noqa: BLE001
                 continue
@@ -171,7 +195,7 @@ def _diagnose_outputs(ex, outputs, probes, refs):
                        zip(variants, refs, strict=True)]
         if not any(informative):
             continue
-        if all(_same(ex.output, o, v.reshape(o.shape))
+        if all(_same(ex.output, o, v.reshape(o.shape)) or np.allclose(o, v.reshape(o.shape), atol=1e-9)
                for o, v in zip(outputs, variants, strict=True)):
             return diag
     return None

@@ -9,6 +9,7 @@ check cells, :func:`orientlab.check` and the grader all read this one registry.
 
 from __future__ import annotations
 
+import warnings
 import zlib
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -33,7 +34,8 @@ class Diagnosis:
 
     ``variant`` builds that answer: for a sympy exercise ``variant()`` returns the
     wrong Matrix; for a function exercise ``variant(*probe.args)`` returns the wrong
-    output.  ``test(outputs, probes)`` instead recognises it from the student's outputs.
+    output.  ``test(outputs, probes, wrong)`` instead recognises it from the student's
+    outputs (``wrong[i]`` says whether output i differs from the reference).
     """
 
     key: str
@@ -183,6 +185,38 @@ def _rpy(R):
     return np.array([r, p, y])
 
 
+def _euler_xyz(R):
+    """The angles of R = Rx(a) Ry(b) Rz(c), returned as if they were (roll, pitch, yaw)."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ol.GimbalLockWarning)
+        return ol.euler_from_matrix(R, "XYZ")
+
+
+def _probes_axis_angle_of():
+    probes = [Probe("a random rotation", (R,)) for R in _rotations("axis-angle-of", 4)]
+    axes = _axes("axis-angle-of-pi", (1.0, 1.0))
+    probes += [Probe("angle pi", (ol.matrix_from_axis_angle(axes[0], np.pi),)),
+               Probe("angle pi - 1e-9", (ol.matrix_from_axis_angle(axes[1], np.pi - 1e-9),)),
+               Probe("a small angle", (ol.matrix_from_axis_angle(axes[1], 1e-3),)),
+               Probe("a rotation about z", (ol.rot_z(2.0),))]
+    return probes
+
+
+def _naive_sin_axis(R):
+    w = ol.vee(0.5 * (R - R.T))
+    phi = np.arctan2(np.linalg.norm(w), 0.5 * (np.trace(R) - 1))
+    return w, phi
+
+
+def _nan_at_pi(outputs, probes, wrong):
+    return any(o is not None and not np.isfinite(o).all() and "pi" in p.label
+               for o, p in zip(outputs, probes, strict=True))
+
+
+def _wrong_only_near_pi(outputs, probes, wrong):
+    return any(wrong) and all("pi" in p.label for w, p in zip(wrong, probes, strict=True) if w)
+
+
 def _quat_full_angle(axis, angle):
     return ol.quat_from_axis_angle(axis, 2.0 * angle)
 
@@ -201,27 +235,27 @@ def _raw_axis_quat(axis, angle):
     return np.r_[np.cos(angle / 2), np.sin(angle / 2) * np.asarray(axis, float)]
 
 
-def _nan_at_lock(outputs, probes):
+def _nan_at_lock(outputs, probes, wrong):
     return any(o is not None and np.isnan(o).any() and "gimbal lock" in p.label
                for o, p in zip(outputs, probes, strict=True))
 
 
-def _reflection_output(outputs, probes):
+def _reflection_output(outputs, probes, wrong):
     """An orthonormal result with det -1 for some input: U V^T without the det fix."""
     return any(o is not None and np.isfinite(o).all() and np.linalg.det(o) < 0
                and np.abs(o.T @ o - np.eye(3)).max() <= 1e-6 for o in outputs)
 
 
-def _not_orthonormal(outputs, probes):
+def _not_orthonormal(outputs, probes, wrong):
     return any(o is not None and np.isfinite(o).all() and
                np.abs(o.T @ o - np.eye(3)).max() > 1e-6 for o in outputs)
 
 
-def _rotation_not_nearest(outputs, probes):
+def _rotation_not_nearest(outputs, probes, wrong):
     return all(o is not None and ol.is_rotation_matrix(o) for o in outputs)
 
 
-def _not_unit(outputs, probes):
+def _not_unit(outputs, probes, wrong):
     return any(o is not None and np.isfinite(o).all() and abs(np.linalg.norm(o) - 1) > 1e-6
                for o in outputs)
 
@@ -363,6 +397,11 @@ _EXERCISES = [
                       "These are the angles of R^T (the inverse rotation): check which entries "
                       "hold -sin(pitch), and the signs in your atan2 calls.",
                       variant=lambda R: _rpy(R.T)),
+            Diagnosis("intrinsic vs extrinsic",
+                      "You decomposed R as Rx(roll) Ry(pitch) Rz(yaw), the other order (the same "
+                      "rotations about the fixed axes instead of the moving ones). Roll-pitch-yaw "
+                      "is R = Rz(yaw) Ry(pitch) Rx(roll): r31 = -sin(pitch).",
+                      variant=lambda R: _euler_xyz(R)),
         ),
         hints=("r31 = -sin(theta2); use atan2 on pairs of entries for theta1 and theta3.",
                "At gimbal lock r31 = -+1 and only theta1 - theta3 (or theta1 + theta3) is determined."),
@@ -389,6 +428,35 @@ _EXERCISES = [
                       "Rodrigues' formula.", variant=lambda a, t: ol.matrix_from_axis_angle(a, t / 2)),
         ),
         hints=("R = cos(phi) 1 + (1 - cos(phi)) v v^T + sin(phi) v^, with v a unit vector.",),
+    ),
+    Exercise(
+        id="axis_angle.from_matrix", notebook="05-axis-angle", variable="axis_angle_of", points=2,
+        kind="function",
+        expects="a function axis_angle_of(R) returning (axis, angle): a unit axis and the angle",
+        reference=ol.axis_angle_from_matrix, output="axis-angle", probes=_probes_axis_angle_of,
+        diagnoses=(
+            Diagnosis("nan at pi",
+                      "Your function returns NaN (or inf) at angle pi: there R - R^T = 0, so "
+                      "dividing by sin(phi) fails. At phi = pi, R + 1 = 2 v v^T: its largest "
+                      "column is along the axis.", test=_nan_at_pi),
+            Diagnosis("wrong at pi",
+                      "Right for ordinary rotations, wrong at (or very near) angle pi: there "
+                      "R - R^T is almost 0, so (R - R^T) / (2 sin phi) is rounding noise. Use the "
+                      "symmetric part there: R + R^T - 2 cos(phi) 1 = 2 (1 - cos phi) v v^T.",
+                      test=_wrong_only_near_pi),
+            Diagnosis("unnormalised axis",
+                      "Your axis is sin(phi) v, not a unit vector: divide by its length.",
+                      variant=_naive_sin_axis),
+            Diagnosis("degrees",
+                      "Your angle is in degrees; the workbook works in radians.",
+                      variant=lambda R: (lambda a, t: (a, np.degrees(t)))(*ol.axis_angle_from_matrix(R))),
+            Diagnosis("transpose",
+                      "This is the axis-angle of R^T, the inverse rotation: check the sign of "
+                      "your (R - R^T) term.",
+                      variant=lambda R: ol.axis_angle_from_matrix(R.T)),
+        ),
+        hints=("tr R = 1 + 2 cos(phi) and R - R^T = 2 sin(phi) v^.",
+               "At phi = pi, R = 2 v v^T - 1: the largest column of R + 1 points along v."),
     ),
     Exercise(
         id="quaternion.multiply", notebook="06-unit-quaternions", variable="quat_mult", points=2,
@@ -482,7 +550,7 @@ def _is_reflection(M):
     return np.abs(M.T @ M - np.eye(3)).max() <= 1e-9 and np.linalg.det(M) < 0
 
 
-def _det_plus(outputs, probes):
+def _det_plus(outputs, probes, wrong):
     return ol.is_rotation_matrix(outputs[0])
 
 
