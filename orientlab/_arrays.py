@@ -183,7 +183,7 @@ def rotation_defects(a, b, c, d, e, f, g, h, i):
 
 
 def _defects_block(out, R):
-    err, det = rotation_defects(*(R[:, r, c] for r in range(3) for c in range(3)))
+    err, det = rotation_defects(*np.ascontiguousarray(R.reshape(-1, 9).T))
     out[:, 0] = err
     out[:, 1] = det
 

@@ -112,15 +112,17 @@ def _frame(i: int, j: int):
 
     Row u of P is ``sign[u] * e_{perm[u]}``, so ``P R_i(a) P^T = R_x(a)``,
     ``P R_j(b) P^T = R_y(b)`` and, for the third axis k, ``P R_k(c) P^T = R_z(sign[2] c)``.
-    Returns ``(entries, flip_c)``: ``entries[3 u + v] = (3 perm[u] + perm[v], negate)``
-    says where entry (u, v) of ``M = P R P^T`` sits in R, and whether its sign flips.
+    Returns ``(entries, gather, flip_c)``: ``entries[3 u + v] = (3 perm[u] + perm[v], negate)``
+    says where entry (u, v) of ``M = P R P^T`` sits in R, and whether its sign flips;
+    ``gather[k] = (3 u + v, negate)`` is the same map read from R's side (R's k-th entry).
     """
     k = 3 - i - j
     perm = (i, j, k)
     even = perm in ((0, 1, 2), (1, 2, 0), (2, 0, 1))
     sign = (1, 1, 1 if even else -1)
     entries = tuple((3 * perm[u] + perm[v], sign[u] * sign[v] < 0) for u in range(3) for v in range(3))
-    return entries, not even
+    gather = tuple(sorted(((dest, n, negate) for n, (dest, negate) in enumerate(entries))))
+    return entries, tuple((n, negate) for _, n, negate in gather), not even
 
 
 _HALF_PI = 0.5 * math.pi
@@ -135,22 +137,18 @@ def _xyz_matrix(a, b, c, m=NP):
     """Rx(a) Ry(b) Rz(c) as its nine entries, row by row."""
     ca, sa, cb, sb, cc, sc = m.cos(a), m.sin(a), m.cos(b), m.sin(b), m.cos(c), m.sin(c)
     sasb, casb = sa * sb, ca * sb
-    return (
-        (cb * cc, -cb * sc, sb),
-        (ca * sc + sasb * cc, ca * cc - sasb * sc, -sa * cb),
-        (sa * sc - casb * cc, sa * cc + casb * sc, ca * cb),
-    )
+    return (cb * cc, -cb * sc, sb,
+            ca * sc + sasb * cc, ca * cc - sasb * sc, -sa * cb,
+            sa * sc - casb * cc, sa * cc + casb * sc, ca * cb)
 
 
 def _xyx_matrix(a, b, c, m=NP):
     """Rx(a) Ry(b) Rx(c) as its nine entries, row by row."""
     ca, sa, cb, sb, cc, sc = m.cos(a), m.sin(a), m.cos(b), m.sin(b), m.cos(c), m.sin(c)
     sacb, cacb = sa * cb, ca * cb
-    return (
-        (cb, sb * sc, sb * cc),
-        (sa * sb, ca * cc - sacb * sc, -ca * sc - sacb * cc),
-        (-ca * sb, sa * cc + cacb * sc, -sa * sc + cacb * cc),
-    )
+    return (cb, sb * sc, sb * cc,
+            sa * sb, ca * cc - sacb * sc, -ca * sc - sacb * cc,
+            -ca * sb, sa * cc + cacb * sc, -sa * sc + cacb * cc)
 
 
 def matrix_from_euler(angles, seq: str, degrees: bool = False) -> np.ndarray:
@@ -214,16 +212,9 @@ def _euler_matrix_entries(i, j, k, extrinsic, a, b, c, m=NP):
     """The nine entries (row by row) of R for intrinsic axes (i, j, k) and angles a, b, c."""
     if extrinsic:
         a, c = c, a
-    entries, flip_c = _frame(i, j)
-    if i == k:
-        M = _xyx_matrix(a, b, c, m)
-    else:
-        M = _xyz_matrix(a, b, -c if flip_c else c, m)
-    M = M[0] + M[1] + M[2]
-    out = [None] * 9
-    for n, (dest, negate) in enumerate(entries):
-        out[dest] = -M[n] if negate else M[n]
-    return out
+    _, gather, flip_c = _frame(i, j)
+    M = _xyx_matrix(a, b, c, m) if i == k else _xyz_matrix(a, b, -c if flip_c else c, m)
+    return [-M[n] if negate else M[n] for n, negate in gather]
 
 
 def euler_from_matrix(R, seq: str, degrees: bool = False, atol: float = ROTATION_ATOL):
@@ -296,7 +287,7 @@ def _decompose(R, seq, atol, label):
         flags = []
 
         def block(o, r):
-            a, b, c, dist = _decompose_entries(i, j, k, [r[:, n] for n in range(9)], NP)
+            a, b, c, dist = _decompose_entries(i, j, k, np.ascontiguousarray(r.T), NP)
             o[:, 0], o[:, 1], o[:, 2] = (c, b, a) if extrinsic else (a, b, c)
             flags.append(bool((dist < GIMBAL_LOCK_TOL).any()))
 
@@ -316,7 +307,7 @@ def _decompose(R, seq, atol, label):
 
 def _decompose_entries(i, j, k, r, m):
     """(a, b, c, distance to lock) for intrinsic axes (i, j, k) from the 9 entries r of R."""
-    entries, flip_c = _frame(i, j)
+    entries, _, flip_c = _frame(i, j)
     m00, m01, m02, m10, m11, m12, m20, m21, m22 = [
         -r[src] if negate else r[src] for src, negate in entries]
     if i == k:

@@ -305,14 +305,12 @@ def matrix_from_quat(q) -> np.ndarray:
     v = floats(q, 4)
     if v is not None:
         n2 = v[0] * v[0] + v[1] * v[1] + v[2] * v[2] + v[3] * v[3]
-        if n2 >= 1e-300:
-            return np.array(_matrix_entries(*v, n2)).reshape(3, 3)
+        if n2 < 1e-300:
+            raise ValueError(_ZERO_QUAT)
+        return np.array(_matrix_entries(*v, n2)).reshape(3, 3)
     q = as_quat(q)
-    n2 = np.einsum("...i,...i->...", q, q)
-    if (n2 < 1e-300).any():
-        raise ValueError("q has zero length: a zero quaternion does not define a rotation")
     R = np.empty(q.shape[:-1] + (3, 3))
-    blockwise(_matrix_block, R.reshape(-1, 9), q.reshape(-1, 4), n2.reshape(-1))
+    blockwise(_matrix_block, R.reshape(-1, 9), q.reshape(-1, 4))
     return R
 
 
@@ -328,11 +326,31 @@ def _matrix_entries(w, x, y, z, n2):
             xz - wy, yz + wx, 1.0 - (xx + yy))
 
 
-def _matrix_block(out, q, n2):
+_ZERO_QUAT = "q has zero length: a zero quaternion does not define a rotation"
+
+
+def _matrix_block(out, q):
     # Contiguous component rows keep every operation a SIMD loop; one transpose at the end.
     w, x, y, z = np.ascontiguousarray(q.T)
-    entries = np.stack(_matrix_entries(w, x, y, z, n2))
-    out[...] = entries.T
+    n2 = w * w + x * x + y * y + z * z
+    if (n2 < 1e-300).any():
+        raise ValueError(_ZERO_QUAT)
+    s = 2.0 / n2
+    x2, y2, z2 = x * s, y * s, z * s
+    xx, yy, zz = x * x2, y * y2, z * z2
+    xy, xz, yz = x * y2, x * z2, y * z2
+    wx, wy, wz = w * x2, w * y2, w * z2
+    e = np.empty((9, len(w)))
+    np.subtract(1.0, np.add(yy, zz, out=e[0]), out=e[0])
+    np.subtract(xy, wz, out=e[1])
+    np.add(xz, wy, out=e[2])
+    np.add(xy, wz, out=e[3])
+    np.subtract(1.0, np.add(xx, zz, out=e[4]), out=e[4])
+    np.subtract(yz, wx, out=e[5])
+    np.subtract(xz, wy, out=e[6])
+    np.add(yz, wx, out=e[7])
+    np.subtract(1.0, np.add(xx, yy, out=e[8]), out=e[8])
+    out[...] = e.T
 
 
 def canonical_quat(q) -> np.ndarray:
@@ -429,7 +447,7 @@ def _markley_floats(*r):
 
 
 def _markley_block(out, r):
-    cand = _markley_candidates(*(r[:, i] for i in range(9)))
+    cand = _markley_candidates(*np.ascontiguousarray(r.T))
     diag = [cand[i][i] for i in range(4)]
     pick = [diag[0] >= np.maximum.reduce(diag[1:]),
             diag[1] >= np.maximum(diag[2], diag[3]),
