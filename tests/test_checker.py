@@ -357,9 +357,8 @@ BAD_FUNCTIONS = [
 
 @pytest.mark.parametrize("name, func, status, words", BAD_FUNCTIONS, ids=[b[0] for b in BAD_FUNCTIONS])
 def test_bad_function_answers(name, func, status, words, monkeypatch):
-    from orientlab.checker import core
-    monkeypatch.setattr(core, "CALL_TIME_LIMIT", 0.2)
-    monkeypatch.setattr(core.run_probes, "__defaults__", (0.2,))
+    from orientlab.checker import probes
+    monkeypatch.setattr(probes.run_probes, "__defaults__", (0.2,))   # a 0.2 s limit per call
     r = ol.check("composition.compose", func)
     assert r.status == status, r.message
     assert words in r.message and r.score == 0

@@ -22,7 +22,7 @@ import orientlab as ol
 
 from .coerce import AnswerError, answer_tree, from_tree, to_float_array, to_nested
 from .exercises import REGISTRY, Exercise
-from .probes import CALL_TIME_LIMIT, CallTimeout, run_probes, time_limit  # noqa: F401
+from .probes import run_probes
 from .result import Result
 
 _SHAPES = {"matrix": ((3, 3), "a 3x3 matrix"), "vector": ((3,), "a 3-vector"),

@@ -21,8 +21,9 @@ from pathlib import Path
 
 import nbformat
 
-from ..checker.core import judge_outputs, judge_tree, time_limit
+from ..checker.core import judge_outputs, judge_tree
 from ..checker.exercises import REGISTRY
+from ..checker.probes import time_limit
 from ..checker.result import Result
 from . import gradebook
 from .kernel import notebook_exercises, run_notebook
@@ -172,6 +173,12 @@ def export_csv(conn, path: Path) -> None:
     write_atomic(path, buf.getvalue())
 
 
+def _printable(text: str, limit: int = 1000) -> str:
+    """One line of text without control characters (messages may quote a student's exception)."""
+    clean = "".join(ch if ch.isprintable() else " " for ch in str(text))
+    return " ".join(clean.split())[:limit]
+
+
 _ICON = {"correct": "✔", "incorrect": "✘", "not-attempted": "○", "invalid": "?"}
 
 
@@ -188,7 +195,7 @@ def feedback_markdown(conn, student: str) -> str:
         for r in gradebook.results(conn, s["id"]):
             total += r["score"]
             maximum += r["max_score"]
-            msg = " ".join(r["message"].split())
+            msg = _printable(r["message"])
             lines.append(f"- {_ICON.get(r['status'], '?')} **{r['exercise_id']}** "
                          f"({r['score']:g}/{r['max_score']:g}, {r['status']}): {msg}")
         lines.append("")
