@@ -237,6 +237,20 @@ def test_each_mistake_is_named(exercise_id, answer, key):
     assert r.diagnosis == key, r.message
 
 
+def test_registry_cannot_be_changed_from_a_notebook():
+    import dataclasses
+
+    with pytest.raises(TypeError):
+        REGISTRY["principal.rot_x"] = None
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        REGISTRY["principal.rot_x"].points = 100
+    listed = ol.exercises()
+    listed[0]["points"] = 100           # a copy: the registry is unchanged
+    assert ol.exercises()[0]["points"] == REGISTRY[listed[0]["id"]].points < 100
+    assert {e["returns"] for e in ol.exercises()} <= {
+        "sympy", "matrix", "vector", "quaternion", "quaternion-exact", "rpy", "axis-angle"}
+
+
 def test_every_registered_diagnosis_has_a_mistake_test():
     covered = {(e, k) for e, _, k in MISTAKES}
     for ex in REGISTRY.values():

@@ -64,9 +64,13 @@ class Exercise:
     accept: Callable | None = None   # value exercises: any answer with accept(output) is correct
 
     def summary(self) -> dict:
-        """The public description: id, notebook, variable, points, kind, what it expects."""
+        """The public description: id, notebook, variable, points, kind (sympy, function or
+        value), what it returns (sympy, matrix, vector, quaternion, rpy, axis-angle) and what it
+        expects, in words."""
         return {"id": self.id, "notebook": self.notebook, "variable": self.variable,
-                "points": self.points, "kind": self.kind, "expects": self.expects}
+                "points": self.points, "kind": self.kind,
+                "returns": "sympy" if self.kind == "sympy" else self.output,
+                "expects": self.expects}
 
 
 # --- references and variants ----------------------------------------------------------
