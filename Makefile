@@ -13,7 +13,7 @@ export MPLBACKEND := Agg
 # Jupyter refuses to run as root without --allow-root (containers and CI run as root).
 ROOT_FLAG := $(shell [ "$$(id -u)" = 0 ] && echo --allow-root)
 
-.PHONY: all venv lab test lint unit notebooks bench release grade clean
+.PHONY: all venv lab practice test lint unit notebooks bench release grade clean
 
 all: test
 
@@ -28,6 +28,11 @@ venv: $(STAMP)
 # LAB_ARGS for extra JupyterLab options, e.g. make lab LAB_ARGS="--ip=0.0.0.0 --port=8890"
 lab: $(STAMP)
 	$(BIN)/jupyter lab --notebook-dir=notebooks --ServerApp.open_browser=False $(ROOT_FLAG) $(LAB_ARGS)
+
+# A working copy without the solutions, for studying on your own: made once, never overwritten.
+practice: $(STAMP)
+	test -d practice || $(BIN)/orientlab release --source notebooks --out practice
+	$(BIN)/jupyter lab --notebook-dir=practice --ServerApp.open_browser=False $(ROOT_FLAG) $(LAB_ARGS)
 
 lint: $(STAMP)
 	$(BIN)/ruff check orientlab tests bench
