@@ -360,3 +360,27 @@ def test_grader_errors_are_clear(tmp_path, kwargs, words):
     kw.update(kwargs)
     with pytest.raises(grade.GradingError, match=words):
         grade.main(**kw)
+
+
+def test_a_submission_cannot_write_huge_files(tmp_path, monkeypatch):
+    from orientlab.grading import kernel
+
+    monkeypatch.setattr(kernel, "MAX_FILE_BYTES", 1024 * 1024)      # 1 MB for this test
+    subs = tmp_path / "s"
+    (subs / "filler").mkdir(parents=True)
+    nb = insert_after_check(source("02-principal-rotations"), "R_x",
+                            "import pathlib\n"
+                            "try:\n"
+                            "    pathlib.Path('big.bin').write_bytes(b'0' * 4_000_000)\n"
+                            "    wrote = True\n"
+                            "except OSError:\n"
+                            "    wrote = False\n"
+                            "R_y = S.rot_y() if not wrote else S.rot_x()")
+    nb.cells[_check_index(nb, "R_y") - 1].source = "pass"          # keep the R_y set above
+    nbformat.write(nb, subs / "filler" / "02-principal-rotations.ipynb")
+    grade.main(submissions=str(subs), db=str(tmp_path / "g.sqlite"), csv=str(tmp_path / "g.csv"),
+               feedback=None, cell_timeout=CELL_TIMEOUT, timeout=60)
+    conn = sqlite3.connect(tmp_path / "g.sqlite")
+    status = dict(conn.execute("SELECT exercise, status FROM results").fetchall())
+    assert status["principal.rot_y"] == "correct"      # the 4 MB write failed inside the kernel
+    assert status["principal.rot_x"] == "correct"

@@ -74,3 +74,21 @@ def test_matrix_quaternion_round_trip(R):
     q = ol.quat_from_matrix(R)
     assert q[0] >= 0
     assert np.abs(ol.matrix_from_quat(q) - R).max() <= 1e-14
+
+
+@given(st.sampled_from(ol.EULER_SEQUENCES),
+       arrays(np.float64, 3, elements=st.floats(-4.0, 4.0, allow_nan=False)),
+       st.sampled_from([0.0, 1e-14, 1e-10, 1e-6, None]))
+def test_euler_round_trip_any_angles(seq, angles, lock_offset):
+    """Any angles, optionally with the middle one pushed to (or near) its singular value."""
+    import warnings
+
+    if lock_offset is not None:
+        tait_bryan = seq[0].lower() != seq[2].lower()
+        angles = angles.copy()
+        angles[1] = (np.pi / 2 - lock_offset) if tait_bryan else lock_offset
+    R = ol.matrix_from_euler(angles, seq)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ol.GimbalLockWarning)
+        back = ol.euler_from_matrix(R, seq)
+    assert np.abs(ol.matrix_from_euler(back, seq) - R).max() <= 1e-12

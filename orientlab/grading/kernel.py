@@ -32,6 +32,8 @@ from ..checker import coerce as _coerce
 from ..checker import probes as _probes
 from ..checker.exercises import REGISTRY, Exercise
 
+#: Largest file a kernel may write (bytes): a submission cannot fill the disk with one file.
+MAX_FILE_BYTES = 512 * 1024 * 1024
 #: Largest JSON payload accepted from a kernel (bytes).
 MAX_PAYLOAD = 8_000_000
 #: Output kept from the extraction cell; student cells keep none.
@@ -119,6 +121,7 @@ def _limits(memory_mb: int):
             limit = int(memory_mb) * 1024 * 1024
             resource.setrlimit(resource.RLIMIT_AS, (limit, limit))
         resource.setrlimit(resource.RLIMIT_CORE, (0, 0))
+        resource.setrlimit(resource.RLIMIT_FSIZE, (MAX_FILE_BYTES, MAX_FILE_BYTES))
     return apply
 
 
