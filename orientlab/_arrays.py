@@ -21,8 +21,7 @@ __all__ = [
     "as_quat",
     "as_angles",
     "as_rotation_matrix",
-    "orthonormality_error",
-    "det3",
+    "defects",
     "rotation_defects",
     "floats",
     "matrix_floats",
@@ -38,11 +37,8 @@ ROTATION_ATOL = 1e-6
 BLOCK = 8192
 
 #: The elementary functions, for kernels written once for numpy arrays (NP) and Python floats (PY).
-NP = SimpleNamespace(cos=np.cos, sin=np.sin, atan2=np.arctan2, hypot=np.hypot, sqrt=np.sqrt)
-PY = SimpleNamespace(cos=math.cos, sin=math.sin, atan2=math.atan2, hypot=math.hypot, sqrt=math.sqrt)
-
-_KIND_SHAPE = {"matrix": "(..., 3, 3)", "vector": "(..., 3)", "quaternion": "(..., 4)"}
-
+NP = SimpleNamespace(cos=np.cos, sin=np.sin, atan2=np.arctan2, hypot=np.hypot)
+PY = SimpleNamespace(cos=math.cos, sin=math.sin, atan2=math.atan2, hypot=math.hypot)
 
 def _shape_text(tail: tuple[int, ...]) -> str:
     return "(..., " + ", ".join(str(n) for n in tail) + ")" if tail else "(...)"
@@ -188,20 +184,11 @@ def _defects_block(out, R):
     out[:, 1] = det
 
 
-def _defects(R: np.ndarray):
+def defects(R: np.ndarray):
+    """``(max |R^T R - 1|, det R)`` per matrix of a float array of shape ``(..., 3, 3)``."""
     flat = R.reshape(-1, 3, 3)
     out = blockwise(_defects_block, np.empty((flat.shape[0], 2)), flat)
     return out[:, 0].reshape(R.shape[:-2]), out[:, 1].reshape(R.shape[:-2])
-
-
-def det3(R: np.ndarray) -> np.ndarray:
-    """Determinant of each 3x3 matrix, shape ``(...)``."""
-    return _defects(R)[1]
-
-
-def orthonormality_error(R: np.ndarray) -> np.ndarray:
-    """``max |R^T R - 1|`` over the entries, per matrix (shape ``(...)``)."""
-    return _defects(R)[0]
 
 
 def _index(flat: int, shape: tuple[int, ...]) -> tuple[int, ...]:
@@ -219,7 +206,7 @@ def as_rotation_matrix(R, name: str = "R", atol: float = ROTATION_ATOL) -> np.nd
         message says which and by how much.
     """
     R = as_matrix(R, name)
-    err, det = _defects(R)
+    err, det = defects(R)
     worst = int(np.argmax(err)) if err.ndim else 0
     where = "" if err.ndim == 0 else f" (matrix {_index(worst, err.shape)})"
     e = float(err.reshape(-1)[worst])

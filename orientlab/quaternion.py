@@ -335,22 +335,7 @@ def _matrix_block(out, q):
     n2 = w * w + x * x + y * y + z * z
     if (n2 < 1e-300).any():
         raise ValueError(_ZERO_QUAT)
-    s = 2.0 / n2
-    x2, y2, z2 = x * s, y * s, z * s
-    xx, yy, zz = x * x2, y * y2, z * z2
-    xy, xz, yz = x * y2, x * z2, y * z2
-    wx, wy, wz = w * x2, w * y2, w * z2
-    e = np.empty((9, len(w)))
-    np.subtract(1.0, np.add(yy, zz, out=e[0]), out=e[0])
-    np.subtract(xy, wz, out=e[1])
-    np.add(xz, wy, out=e[2])
-    np.add(xy, wz, out=e[3])
-    np.subtract(1.0, np.add(xx, zz, out=e[4]), out=e[4])
-    np.subtract(yz, wx, out=e[5])
-    np.subtract(xz, wy, out=e[6])
-    np.add(yz, wx, out=e[7])
-    np.subtract(1.0, np.add(xx, yy, out=e[8]), out=e[8])
-    out[...] = e.T
+    out[...] = np.stack(_matrix_entries(w, x, y, z, n2)).T
 
 
 def canonical_quat(q) -> np.ndarray:

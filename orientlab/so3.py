@@ -28,7 +28,7 @@ from ._arrays import (
     as_matrix,
     as_rotation_matrix,
     as_vector,
-    orthonormality_error,
+    defects,
 )
 
 __all__ = [
@@ -239,7 +239,8 @@ def is_rotation_matrix(R, atol: float = ROTATION_ATOL):
         raise ValueError(f"Expected R to be a 3x3 matrix of shape (..., 3, 3), got shape {M.shape}")
     finite = np.isfinite(M).all(axis=(-2, -1))
     M = np.where(finite[..., None, None], M, 0.0)
-    ok = (orthonormality_error(M) <= atol) & (np.abs(np.linalg.det(M) - 1.0) <= atol) & finite
+    err, det = defects(M)
+    ok = (err <= atol) & (np.abs(det - 1.0) <= atol) & finite
     return bool(ok) if ok.ndim == 0 else ok
 
 
