@@ -291,7 +291,7 @@ def test_gradescope_results(graded):
     assert {"name", "score", "max_score", "output"} <= set(data["wrong"]["tests"][0])
 
 
-def test_rerun_skips_unchanged_and_force_regrades(graded, tmp_path):
+def test_rerun_skips_unchanged_and_force_regrades(tmp_path):
     subs = tmp_path / "s"
     (subs / "ann").mkdir(parents=True)
     nbformat.write(source("02-principal-rotations"), subs / "ann" / "02-principal-rotations.ipynb")
@@ -384,3 +384,22 @@ def test_a_submission_cannot_write_huge_files(tmp_path, monkeypatch):
     status = dict(conn.execute("SELECT exercise, status FROM results").fetchall())
     assert status["principal.rot_y"] == "correct"      # the 4 MB write failed inside the kernel
     assert status["principal.rot_x"] == "correct"
+
+
+def test_kernels_use_the_graders_python_whatever_kernelspecs_exist(tmp_path, monkeypatch):
+    """A user-level `python3` kernelspec pointing elsewhere must not change who runs the notebook."""
+    fake = tmp_path / "jupyter" / "kernels" / "python3"
+    fake.mkdir(parents=True)
+    (fake / "kernel.json").write_text(json.dumps(
+        {"argv": ["/nonexistent/python", "-m", "ipykernel_launcher", "-f", "{connection_file}"],
+         "display_name": "elsewhere", "language": "python"}))
+    monkeypatch.setenv("JUPYTER_PATH", str(tmp_path / "jupyter"))
+    monkeypatch.setenv("JUPYTER_DATA_DIR", str(tmp_path / "jupyter"))
+    subs = tmp_path / "s"
+    (subs / "ann").mkdir(parents=True)
+    nbformat.write(source("02-principal-rotations"), subs / "ann" / "02-principal-rotations.ipynb")
+    grade.main(submissions=str(subs), db=str(tmp_path / "g.sqlite"), csv=str(tmp_path / "g.csv"),
+               feedback=None, cell_timeout=CELL_TIMEOUT, timeout=60)
+    conn = sqlite3.connect(tmp_path / "g.sqlite")
+    assert conn.execute("SELECT status FROM results WHERE exercise = 'principal.rot_x'").fetchone() == (
+        "correct",)

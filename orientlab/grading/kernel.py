@@ -18,6 +18,7 @@ import os
 import secrets
 import shutil
 import subprocess
+import sys
 import tempfile
 import time
 from dataclasses import dataclass, field
@@ -25,8 +26,11 @@ from pathlib import Path
 
 import nbformat
 import numpy as np
+from jupyter_client.kernelspec import KernelSpec, KernelSpecManager
+from jupyter_client.manager import AsyncKernelManager
 from nbclient import NotebookClient
 from nbclient.exceptions import CellTimeoutError, DeadKernelError
+from traitlets import default
 
 from ..checker import coerce as _coerce
 from ..checker import probes as _probes
@@ -87,6 +91,24 @@ def extraction_code(item: dict, nonce: str) -> str:
             f"{nonce!r})")
 
 
+class _ThisPython(KernelSpecManager):
+    """Every kernel is ipykernel on the grader's own interpreter.
+
+    Not the ``python3`` kernelspec a user may have installed elsewhere (another Python without
+    orientlab would grade every submission zero), and not whatever the submission's metadata names.
+    """
+
+    def get_kernel_spec(self, kernel_name, *args, **kwargs):
+        return KernelSpec(argv=[sys.executable, "-m", "ipykernel_launcher", "-f", "{connection_file}"],
+                          display_name="orientlab grader", language="python", resource_dir="")
+
+
+class _GraderKernelManager(AsyncKernelManager):
+    @default("kernel_spec_manager")
+    def _kernel_spec_manager_default(self):
+        return _ThisPython(data_dir=self.data_dir)
+
+
 class _QuietClient(NotebookClient):
     """A NotebookClient that keeps no output of student cells (printing megabytes is harmless)."""
 
@@ -144,6 +166,7 @@ def _session(nb, cells: list[int], pending: list[dict], workdir: Path, *, cell_t
              memory_mb) -> _Session:
     """One fresh kernel: run ``cells`` of ``nb``, then read back each pending answer."""
     client = _QuietClient(nb, timeout=cell_timeout, kernel_name="python3", allow_errors=True,
+                          kernel_manager_class=_GraderKernelManager,
                           interrupt_on_timeout=False, startup_timeout=60,
                           resources={"metadata": {"path": str(workdir)}})
     out = _Session()
