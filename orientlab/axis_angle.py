@@ -55,7 +55,8 @@ def matrix_from_axis_angle(axis, angle) -> np.ndarray:
     True
     """
     v = floats(axis, 3)
-    if v is not None and type(angle) in (float, int) and math.isfinite(angle):
+    if v is not None and isinstance(angle, (float, int)) and not isinstance(angle, bool) \
+            and math.isfinite(angle):
         n = math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
         if n >= 1e-300:
             return np.array(_rodrigues(v[0] / n, v[1] / n, v[2] / n, angle)).reshape(3, 3)

@@ -490,6 +490,13 @@ def quat_from_axis_angle(axis, angle) -> np.ndarray:
     >>> np.allclose(quat_from_axis_angle([0, 0, 2], np.pi), [0, 0, 0, 1])
     True
     """
+    v = floats(axis, 3)
+    if v is not None and isinstance(angle, (float, int)) and not isinstance(angle, bool) \
+            and math.isfinite(angle):
+        n = math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
+        if n >= 1e-300:
+            s = math.sin(0.5 * angle) / n
+            return np.array([math.cos(0.5 * angle), s * v[0], s * v[1], s * v[2]])
     axis = as_vector(axis, "axis")
     angle = as_angles(angle, "angle")
     v = axis / nonzero_norm(axis, "axis", "axis")[..., None]

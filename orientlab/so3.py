@@ -19,6 +19,8 @@ to frame a; its columns are b's basis vectors written in a, and it maps points
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from ._arrays import (
@@ -45,6 +47,12 @@ __all__ = [
 
 
 def _principal(t, axis: int, name: str) -> np.ndarray:
+    if isinstance(t, (float, int)) and not isinstance(t, bool) and math.isfinite(t):
+        R = [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0]   # one angle: plain floats, no temporaries
+        c, s = math.cos(t), math.sin(t)
+        j, k = (axis + 1) % 3, (axis + 2) % 3
+        R[4 * j], R[4 * k], R[3 * j + k], R[3 * k + j] = c, c, -s, s
+        return np.array(R).reshape(3, 3)
     t = as_angles(t, name)
     c, s = np.cos(t), np.sin(t)
     R = np.zeros(t.shape + (3, 3))

@@ -71,3 +71,11 @@ def test_batch_error_says_which_matrix():
 def test_unknown_euler_sequence_lists_valid():
     with pytest.raises(ValueError, match=r"Unknown Euler sequence seq='ZZY'.*two consecutive.*XYZ"):
         ol.matrix_from_euler([0, 0, 0], "ZZY")
+
+
+@pytest.mark.parametrize("t", [float("nan"), float("inf"), np.nan])
+def test_single_angle_nan_is_rejected(t):
+    with pytest.raises(ValueError, match="t contains"):
+        ol.rot_y(t)
+    with pytest.raises(ValueError, match="angle contains"):
+        ol.quat_from_axis_angle([0.0, 0.0, 1.0], t)

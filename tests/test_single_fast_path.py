@@ -24,6 +24,7 @@ def _cases(rng):
         ("quat_multiply", lambda a, b: ol.quat_multiply(a, b), [q, q[::-1].copy()]),
         ("quat_rotate", lambda a, b: ol.quat_rotate(a, b), [2 * q, x]),
         ("matrix_from_axis_angle", lambda a: ol.matrix_from_axis_angle(a, float(angle)), [3 * axis]),
+        ("quat_from_axis_angle", lambda a: ol.quat_from_axis_angle(a, float(angle)), [3 * axis]),
         ("axis_angle_from_matrix", _axis_angle_row, [R]),
         *[(f"matrix_from_euler {s}", lambda a, s=s: ol.matrix_from_euler(a, s), [x])
           for s in ol.EULER_SEQUENCES],
@@ -41,6 +42,12 @@ def test_single_equals_batch_of_one(seed):
         assert np.allclose(single, batch, atol=1e-15, rtol=0), name
         as_lists = f(*(a.tolist() for a in args))
         assert np.allclose(as_lists, single, atol=1e-15, rtol=0), name
+
+
+@pytest.mark.parametrize("t", [0.0, 0.7, -3.0, np.pi, np.float64(1.2), 2])
+def test_principal_rotation_of_one_angle_equals_batch(t):
+    for f in (ol.rot_x, ol.rot_y, ol.rot_z):
+        assert np.allclose(f(t), f(np.array([t], dtype=float))[0], atol=1e-16, rtol=0)
 
 
 def test_single_fast_path_at_gimbal_lock_and_pi():
