@@ -81,7 +81,10 @@ def to_nested(obj, depth: int = 0, budget=None):
 
 
 def _sympy_number(obj):
-    """A sympy number given where a float is expected: read it through its tree."""
+    """A sympy number or numeric Matrix where floats are expected, read through its tree.
+
+    Returns a float, a nested list of floats (for a Matrix), or None.
+    """
     mod = type(obj).__module__ or ""
     if not mod.startswith("sympy"):
         return None
@@ -91,11 +94,20 @@ def _sympy_number(obj):
         return None
     if expr.free_symbols:
         return None
-    try:
-        value = complex(expr.evalf(17))
-    except (TypeError, ValueError):
-        return None
-    return value.real if value.imag == 0 else None
+    entries = list(expr) if hasattr(expr, "shape") else [expr]
+    values = []
+    for e in entries:
+        try:
+            value = complex(e.evalf(17))
+        except (TypeError, ValueError):
+            return None
+        if value.imag != 0:
+            return None
+        values.append(value.real)
+    if hasattr(expr, "shape"):
+        rows, cols = expr.shape
+        return [values[r * cols:(r + 1) * cols] for r in range(rows)] if cols > 1 else values
+    return values[0]
 
 
 def to_float_array(obj, shape: tuple[int, ...], what: str) -> np.ndarray:
