@@ -26,7 +26,6 @@ import numpy as np
 from ._arrays import (
     ROTATION_ATOL,
     as_angles,
-    as_array,
     as_matrix,
     as_rotation_matrix,
     as_vector,
@@ -358,6 +357,4 @@ def random_rotations(n=None, rng=None) -> np.ndarray:
             raise ValueError(f"n must be a non-negative integer or a tuple of them, got {n!r}")
     else:
         shape = ()
-    q = rng.standard_normal(shape + (4,))
-    q = as_array(q, "q", (4,))
-    return matrix_from_quat(q)
+    return matrix_from_quat(rng.standard_normal(shape + (4,)))

@@ -46,10 +46,6 @@ def insert_after_check(nb, variable, code):
     return nb
 
 
-class Marker:
-    path = None
-
-
 HOSTILE_OBJECT = '''
 class Liar:
     def __eq__(self, other):
@@ -69,7 +65,7 @@ R_x = Payload()
 '''
 
 
-def build_class(root: Path, marker: Path) -> dict:
+def build_class(root: Path, marker: Path) -> None:
     def put(student, name, nb=None, text=None):
         folder = root / student
         folder.mkdir(parents=True, exist_ok=True)
@@ -127,7 +123,6 @@ def build_class(root: Path, marker: Path) -> dict:
         "def compose(R_ab, R_bc):\n    while True:\n        try:\n            pass\n"
         "        except BaseException:\n            pass"))
     (root / "README-keep.txt").write_text("the instructor's file next to the submissions")
-    return {}
 
 
 @pytest.fixture(scope="module")
@@ -315,7 +310,7 @@ def test_interrupted_run_leaves_consistent_db_and_next_run_finishes(tmp_path, mo
         (subs / s).mkdir(parents=True)
     calls = []
 
-    def fake(student, notebook, path, options):
+    def fake(student, notebook, path, sha256, options):
         if len(calls) == 5:
             raise KeyboardInterrupt
         calls.append((student, notebook))
@@ -342,7 +337,7 @@ def test_interrupted_run_leaves_consistent_db_and_next_run_finishes(tmp_path, mo
     assert conn.execute("SELECT count(*) FROM submissions").fetchone() == (3 * len(ALL),)
 
 
-def _finish(student, notebook, path, options):
+def _finish(student, notebook, path, sha256, options):
     return {"student": student, "notebook": notebook, "path": path, "sha256": None, "seconds": 0,
             "status": "missing", "reason": "missing notebook", "results": []}
 

@@ -92,17 +92,17 @@ def judge_payload(exercises, payload: dict | None, reason: str) -> list[dict]:
     return out
 
 
-def grade_notebook(student: str, notebook: str, path: str | None, options: dict) -> dict:
-    """Grade one student's notebook; never raises.  Returns the gradebook record."""
+def grade_notebook(student: str, notebook: str, path: str | None, sha256: str | None,
+                   options: dict) -> dict:
+    """Grade one student's notebook (``sha256`` of its file); never raises.  Returns the record."""
     exercises = notebook_exercises(notebook)
-    base = {"student": student, "notebook": notebook, "path": path, "sha256": None, "seconds": None}
+    base = {"student": student, "notebook": notebook, "path": path, "sha256": sha256, "seconds": None}
     if path is None:
         return {**base, "status": "missing", "reason": "missing notebook",
                 "results": [_zero(ex, "not-attempted", "The notebook was not submitted.")
                             for ex in exercises]}
     p = Path(path)
     try:
-        base["sha256"] = _sha256(p)
         nbformat.read(p, as_version=4)
     except Exception as exc:  # noqa: BLE001 - any unreadable file
         text = str(exc).splitlines()[0][:200] if str(exc) else type(exc).__name__
@@ -266,14 +266,11 @@ def main(*, submissions, db=DEFAULTS["db"], csv=DEFAULTS["csv"], feedback=DEFAUL
     tasks, skipped = [], 0
     for student, notebook, path in collect(sub):
         digest = _sha256(Path(path)) if path else None
-        known = gradebook.known_hash(conn, student, notebook)
-        if not force and known is not None and digest == known:
+        stored = gradebook.graded_hash(conn, student, notebook)
+        if not force and stored is not None and stored[0] == digest:   # unchanged (or still missing)
             skipped += 1
             continue
-        if not force and path is None and known is None and _has_row(conn, student, notebook):
-            skipped += 1
-            continue
-        tasks.append((student, notebook, path))
+        tasks.append((student, notebook, path, digest))
     bar = Progress(len(tasks), progress_stream)
     problems = 0
 
@@ -297,8 +294,8 @@ def main(*, submissions, db=DEFAULTS["db"], csv=DEFAULTS["csv"], feedback=DEFAUL
                 try:
                     rec = fut.result()
                 except Exception as exc:  # noqa: BLE001 - a worker crashed: record, go on
-                    student, notebook, path = futures[fut]
-                    rec = {"student": student, "notebook": notebook, "path": path, "sha256": None,
+                    student, notebook, path, digest = futures[fut]
+                    rec = {"student": student, "notebook": notebook, "path": path, "sha256": digest,
                            "seconds": None, "status": "error", "reason": f"grader worker failed ({exc})",
                            "results": [_zero(ex, "invalid", "Not graded: the grader failed.")
                                        for ex in notebook_exercises(notebook)]}
@@ -310,8 +307,3 @@ def main(*, submissions, db=DEFAULTS["db"], csv=DEFAULTS["csv"], feedback=DEFAUL
         export_gradescope(conn, Path(gradescope))
     conn.close()
     return {"graded": len(tasks), "skipped": skipped, "problems": problems}
-
-
-def _has_row(conn, student, notebook) -> bool:
-    return conn.execute("SELECT 1 FROM submissions WHERE student = ? AND notebook = ?",
-                        (student, notebook)).fetchone() is not None

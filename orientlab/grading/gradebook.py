@@ -49,11 +49,10 @@ def connect(path) -> sqlite3.Connection:
     return conn
 
 
-def known_hash(conn, student: str, notebook: str) -> str | None:
-    """The content hash of the last graded version of this submission, if any."""
-    row = conn.execute("SELECT sha256 FROM submissions WHERE student = ? AND notebook = ?",
-                       (student, notebook)).fetchone()
-    return row[0] if row else None
+def graded_hash(conn, student: str, notebook: str) -> tuple | None:
+    """``(sha256,)`` of the stored submission (``(None,)`` if it was missing), None if never graded."""
+    return conn.execute("SELECT sha256 FROM submissions WHERE student = ? AND notebook = ?",
+                        (student, notebook)).fetchone()
 
 
 def record(conn, *, student: str, notebook: str, path: str | None, sha256: str | None,
