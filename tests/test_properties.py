@@ -12,8 +12,12 @@ raw_quat = arrays(np.float64, 4, elements=finite).filter(lambda q: np.linalg.nor
 unit_quat = raw_quat.map(lambda q: q / np.linalg.norm(q))
 rotation = unit_quat.map(ol.matrix_from_quat)
 vector = arrays(np.float64, 3, elements=st.floats(-100, 100, allow_nan=False))
-matrix = arrays(np.float64, (3, 3), elements=st.floats(-10, 10, allow_nan=False)).filter(
-    lambda M: abs(np.linalg.det(M)) > 1e-6)
+def _invertible(M):
+    with np.errstate(divide="ignore", invalid="ignore"):   # LU of a singular draw warns
+        return abs(np.linalg.det(M)) > 1e-6
+
+
+matrix = arrays(np.float64, (3, 3), elements=st.floats(-10, 10, allow_nan=False)).filter(_invertible)
 
 settings.register_profile("ci", max_examples=200, deadline=None)
 settings.load_profile("ci")
