@@ -8,12 +8,14 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed-stamp
 PIP    := $(BIN)/python -m pip --disable-pip-version-check -q
 NBVAL  := $(BIN)/python -m pytest --nbval-lax --nbval-current-env -p no:cacheprovider -q
-export MPLBACKEND := Agg
+# Tests draw without a screen; `make lab` and `make practice` must not inherit this (the
+# kernel would then draw nothing at all), so it is set for the test targets only.
+TEST_ENV := MPLBACKEND=Agg
 
 # Jupyter refuses to run as root without --allow-root (containers and CI run as root).
 ROOT_FLAG := $(shell [ "$$(id -u)" = 0 ] && echo --allow-root)
 
-.PHONY: all venv lab practice test lint unit notebooks bench release grade clean
+.PHONY: all venv lab practice test lint unit notebooks browser bench release grade clean
 
 all: test
 
@@ -25,31 +27,44 @@ $(STAMP): pyproject.toml requirements.txt
 
 venv: $(STAMP)
 
-# LAB_ARGS for extra JupyterLab options, e.g. make lab LAB_ARGS="--ip=0.0.0.0 --port=8890"
+# LAB_ARGS for extra JupyterLab options, e.g. make lab LAB_ARGS="--ip=0.0.0.0 --port=8890";
+# LAB_DIR for the folder it opens (the browser test opens a practice copy this way).
+LAB_DIR ?= notebooks
 lab: $(STAMP)
-	$(BIN)/jupyter lab --notebook-dir=notebooks --ServerApp.open_browser=False $(ROOT_FLAG) $(LAB_ARGS)
+	$(BIN)/jupyter lab --notebook-dir=$(LAB_DIR) --ServerApp.open_browser=False $(ROOT_FLAG) $(LAB_ARGS)
 
 # A working copy without the solutions, for studying on your own: made once, never overwritten.
 practice: $(STAMP)
 	test -d practice || $(BIN)/orientlab release --source notebooks --out practice
-	$(BIN)/jupyter lab --notebook-dir=practice --ServerApp.open_browser=False $(ROOT_FLAG) $(LAB_ARGS)
+	$(MAKE) --no-print-directory lab LAB_DIR=practice
 
 lint: $(STAMP)
 	$(BIN)/ruff check orientlab tests bench
 
 unit: $(STAMP)
-	$(BIN)/python -m pytest --doctest-modules orientlab tests
+	$(TEST_ENV) $(BIN)/python -m pytest --doctest-modules orientlab tests --ignore=tests/test_browser.py
 
 # Every source notebook runs with every check correct; the release runs with every check
 # "not attempted" (ORIENTLAB_EXPECT turns any other status into a failing cell).
 notebooks: $(STAMP)
-	ORIENTLAB_EXPECT=correct $(NBVAL) notebooks
+	$(TEST_ENV) ORIENTLAB_EXPECT=correct $(NBVAL) notebooks
 	rm -rf build/release-test
 	$(BIN)/orientlab release --source notebooks --out build/release-test
-	ORIENTLAB_EXPECT=not-attempted $(NBVAL) build/release-test
+	$(TEST_ENV) ORIENTLAB_EXPECT=not-attempted $(NBVAL) build/release-test
 	rm -rf build/release-test
 
-test: lint unit notebooks
+# The workbook as a student sees it: JupyterLab started by `make lab`, driven in headless
+# Chromium (Debian's chromium, no browser download). Skipped, saying how to install it, when
+# /usr/bin/chromium is missing.
+browser: $(STAMP)
+	@if [ -x /usr/bin/chromium ]; then \
+	  $(BIN)/python -m pytest -p no:cacheprovider -q tests/test_browser.py; \
+	else \
+	  echo "SKIPPED the browser test: /usr/bin/chromium is missing."; \
+	  echo "  install it with: sudo apt-get update && sudo apt-get install -y chromium fonts-liberation"; \
+	fi
+
+test: lint unit notebooks browser
 
 bench: $(STAMP)
 	$(BIN)/python bench/bench_numeric.py

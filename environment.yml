@@ -21,3 +21,4 @@ dependencies:
   - ruff>=0.5
   - scipy>=1.11
   - transforms3d>=0.4.1
+  - playwright>=1.40

@@ -2,7 +2,8 @@
 
 It imports what the notebooks use under the names they use (``np``, ``sp``, ``ol``,
 ``S`` for :mod:`orientlab.symbolic`, ``plot`` for :mod:`orientlab.plot`, ``check``),
-sets readable numpy printing and sympy's LaTeX output.
+sets readable numpy printing and sympy's LaTeX output, and provides :func:`reveal`, which shows
+a worked result only once the exercise it answers is correct.
 """
 
 import numpy as np
@@ -12,8 +13,35 @@ import orientlab as ol
 from orientlab import plot
 from orientlab import symbolic as S
 from orientlab.checker import check
+from orientlab.checker.core import quiet_check
 
-__all__ = ["np", "sp", "ol", "S", "plot", "check"]
+__all__ = ["np", "sp", "ol", "S", "plot", "check", "reveal"]
+
+
+class _Hidden:
+    """What :func:`reveal` shows before the exercise is solved."""
+
+    def __init__(self, exercise_id, variable):
+        self.text = (f"(Shown once `{variable}` is correct: run the check cell of {exercise_id} "
+                     "above until it says Correct.)")
+
+    def __repr__(self):
+        return self.text
+
+    def _repr_html_(self):
+        return f"<p style='font-style:italic'>{self.text}</p>"
+
+
+def reveal(exercise_id: str, answer, *shown):
+    """``shown`` (one object or a tuple) if ``answer`` is correct for ``exercise_id``, else a note.
+
+    A cell after an exercise uses it to display the worked result without giving the answer away
+    in the practice copy; ``orientlab release`` refuses a cell that displays it any other way.
+    """
+    res = quiet_check(exercise_id, answer)
+    if not res:
+        return _Hidden(exercise_id, ol.checker.REGISTRY[exercise_id].variable)
+    return shown[0] if len(shown) == 1 else shown
 
 np.set_printoptions(precision=4, suppress=True)
 sp.init_printing(use_latex="mathjax")

@@ -52,9 +52,22 @@ def _rpy_naive(R):
             np.arctan2(R[1, 0], R[0, 0]))
 
 
+def _rpy_snaps_near_lock(R):
+    if abs(R[2, 0]) > 1 - 1e-6:                 # "close enough" to the lock: treated as locked
+        return [0.0, -np.sign(R[2, 0]) * np.pi / 2, np.arctan2(-R[0, 1], R[1, 1])]
+    return _rpy_roll_zero_at_lock(R)
+
+
+def _rpy_atan2(R):
+    pitch = np.arctan2(-R[2, 0], np.hypot(R[0, 0], R[1, 0]))
+    if R[0, 0] == 0 and R[1, 0] == 0:           # exactly locked: roll = 0
+        return [0.0, pitch, np.arctan2(-R[0, 1], R[1, 1])]
+    return [np.arctan2(R[2, 1], R[2, 2]), pitch, np.arctan2(R[1, 0], R[0, 0])]
+
+
 def _rpy_roll_zero_at_lock(R):
     pitch = -np.arcsin(np.clip(R[2, 0], -1, 1))
-    if abs(abs(R[2, 0]) - 1) < 1e-12:          # gimbal lock: choose roll = 0
+    if abs(R[2, 0]) == 1:                        # gimbal lock: choose roll = 0
         return [0.0, pitch, np.arctan2(-R[0, 1], R[1, 1])]
     return [np.arctan2(R[2, 1], R[2, 2]), pitch, np.arctan2(R[1, 0], R[0, 0])]
 
@@ -62,13 +75,15 @@ def _rpy_roll_zero_at_lock(R):
 def _rpy_nan_at_lock(R):
     c2 = np.sqrt(R[0, 0] ** 2 + R[1, 0] ** 2)
     with np.errstate(all="ignore"):
-        return (np.arctan(R[2, 1] / R[2, 2]) if c2 > 1e-9 else np.nan,
+        return (np.arctan2(R[2, 1], R[2, 2]) if c2 > 1e-9 else np.nan,
                 -np.arcsin(R[2, 0]), np.arctan2(R[1, 0], R[0, 0]))
 
 
 def _axis_angle_symmetric(R):
     w = ol.vee(0.5 * (R - R.T))
     phi = np.arctan2(np.linalg.norm(w), 0.5 * (np.trace(R) - 1))
+    if phi == 0:
+        return [1.0, 0.0, 0.0], 0.0
     if np.sin(phi) > 1e-6:
         return list(w / np.linalg.norm(w)), phi
     B = 0.5 * (R + R.T) - np.cos(phi) * np.eye(3)
@@ -80,6 +95,12 @@ def _axis_angle_symmetric(R):
 def _axis_angle_naive(R):
     phi = np.arccos(np.clip((np.trace(R) - 1) / 2, -1, 1))
     return ol.vee(R - R.T) / (2 * np.sin(phi)), phi
+
+
+def _axis_angle_atan2_naive(R):
+    w = ol.vee(0.5 * (R - R.T))
+    with np.errstate(all="ignore"):
+        return w / np.linalg.norm(w), np.arctan2(np.linalg.norm(w), 0.5 * (np.trace(R) - 1))
 
 
 def _axis_angle_nan(R):
@@ -134,7 +155,7 @@ CORRECT = {
                           lambda R, x: sp.Matrix(R) * sp.Matrix(x),
                           lambda R, x: (x[None, :] @ R.T)[0]],
     "composition.normalize": [ol.project_to_so3, _svd_with_det_fix],
-    "euler.rpy_from_matrix": [ol.rpy_from_matrix, _rpy_naive, _rpy_roll_zero_at_lock],
+    "euler.rpy_from_matrix": [ol.rpy_from_matrix, _rpy_atan2, _rpy_roll_zero_at_lock],
     "axis_angle.rodrigues": [ol.matrix_from_axis_angle, _rodrigues_hand, _rodrigues_expm],
     "quaternion.multiply": [ol.quat_multiply, _mult_hand,
                             lambda p, q: ol.quat_multiply(p, q).tolist()],
@@ -163,6 +184,7 @@ MISTAKES = [
     ("euler.rpy_matrix", S.rot_x(t1) * S.rot_y(t2) * S.rot_z(t3), "reversed order"),
     ("euler.rpy_matrix", S.rot_z(t1) * S.rot_y(t2) * S.rot_x(t3), "swapped angles"),
     ("euler.rpy_matrix", _slide_rpy().T, "transpose"),
+    ("euler.rpy_matrix", S.rot_z(t3).T * S.rot_y(t2).T * S.rot_x(t1).T, "transposed factors"),
     ("quaternion.to_matrix", S.quat_to_matrix().T, "transpose"),
     ("quaternion.to_matrix", S.quat_to_matrix((q3, q0, q1, q2)), "scalar-last"),
     ("composition.compose", lambda A, B: B @ A, "reversed order"),
@@ -172,10 +194,16 @@ MISTAKES = [
     ("composition.point", lambda R, x: (R * x).sum(axis=0), "elementwise product"),
     ("composition.normalize", _svd_without_det_fix, "reflection"),
     ("composition.normalize", lambda M: M, "not orthonormal"),
-    ("composition.normalize", _gram_schmidt, "not nearest"),
-    ("euler.rpy_from_matrix", lambda R: _rpy_naive(R)[::-1], "swapped angles"),
-    ("euler.rpy_from_matrix", lambda R: np.rad2deg(_rpy_naive(R)), "degrees"),
-    ("euler.rpy_from_matrix", lambda R: _rpy_naive(R.T), "transpose"),
+    ("composition.normalize", _gram_schmidt, "gram-schmidt"),
+    ("composition.normalize", lambda M: ol.project_to_so3(M) @ ol.rot_x(1e-3), "not nearest"),
+    ("composition.normalize", lambda M: (lambda U, S, Vt: U @ np.diag([1, 1, np.linalg.det(U @ Vt.T)])
+                                         @ Vt.T)(*np.linalg.svd(M)), "V for V^T"),
+    ("euler.rpy_from_matrix", lambda R: _rpy_atan2(R)[::-1], "swapped angles"),
+    ("euler.rpy_from_matrix", lambda R: np.rad2deg(_rpy_atan2(R)), "degrees"),
+    ("euler.rpy_from_matrix", lambda R: np.rad2deg(_rpy_naive(R)), "degrees+no lock branch"),
+    ("euler.rpy_from_matrix", lambda R: _rpy_atan2(R.T), "transpose"),
+    ("euler.rpy_from_matrix", _rpy_naive, "no lock branch"),
+    ("euler.rpy_from_matrix", _rpy_snaps_near_lock, "snaps near lock"),
     ("euler.rpy_from_matrix", _rpy_nan_at_lock, "nan at gimbal lock"),
     ("axis_angle.rodrigues", lambda a, t: _rodrigues_hand(a, t).T, "transpose"),
     ("axis_angle.rodrigues", lambda a, t: _rodrigues_hand(a, np.deg2rad(t)), "degrees"),
@@ -184,6 +212,7 @@ MISTAKES = [
      + np.sin(t) * ol.hat(a), "unnormalised axis"),
     ("quaternion.multiply", lambda p, q: _mult_hand(q, p), "reversed order"),
     ("quaternion.multiply", lambda p, q: p * q, "elementwise product"),
+    ("quaternion.multiply", lambda p, q: ol.quat_normalize(ol.quat_multiply(p, q)), "normalised product"),
     ("quaternion.multiply", lambda p, q: ol.quat_to_xyzw(ol.quat_multiply(ol.quat_from_xyzw(p),
                                                                          ol.quat_from_xyzw(q))),
      "scalar-last"),
@@ -195,9 +224,14 @@ MISTAKES = [
     ("quaternion.from_axis_angle", lambda a, t: 2 * _qaa_hand(a, t), "unnormalised quaternion"),
     ("quaternion.rotate", lambda q, x: _rotate_via_product(ol.quat_conjugate(q), x), "conjugate"),
     ("quaternion.rotate", lambda q, x: ol.quat_rotate(ol.quat_from_xyzw(q), x), "scalar-last"),
-    ("axis_angle.from_matrix", _axis_angle_naive, "wrong at pi"),
-    ("axis_angle.from_matrix", _axis_angle_nan, "nan at pi"),
-    ("axis_angle.from_matrix", lambda R: (ol.vee(0.5 * (R - R.T)), ol.axis_angle_from_matrix(R)[1]),
+    ("axis_angle.from_matrix", lambda R: _axis_angle_naive(R) if np.trace(R) < 3 else ([0, 0, 1], 0.0),
+     "wrong at pi"),
+    ("axis_angle.from_matrix", _axis_angle_atan2_naive, "nan at identity+nan at pi"),
+    ("axis_angle.from_matrix", lambda R: _axis_angle_nan(R) if np.trace(R) < 3 else ([0, 0, 1], 0.0),
+     "nan at pi"),
+    ("axis_angle.from_matrix", lambda R: (lambda a, t: (a * np.nan, t) if t == 0 else (a, t))(
+        *ol.axis_angle_from_matrix(R)), "nan at identity"),
+    ("axis_angle.from_matrix", lambda R: (lambda a, t: (2.5 * a, t))(*ol.axis_angle_from_matrix(R)),
      "unnormalised axis"),
     ("axis_angle.from_matrix", lambda R: (ol.axis_angle_from_matrix(R)[0],
                                           np.degrees(ol.axis_angle_from_matrix(R)[1])), "degrees"),
@@ -278,16 +312,27 @@ def test_message_never_prints_the_reference():
     assert r.status == "incorrect" and "(2, 2)" in r.message
 
 
-def test_hints_escalate():
-    wrong = S.rot_y()
+def test_hints_escalate_for_an_unnamed_mistake():
+    wrong = sp.eye(3)
     first = ol.check("principal.rot_x", wrong)
     second = ol.check("principal.rot_x", wrong)
     third = ol.check("principal.rot_x", wrong)
     hints = REGISTRY["principal.rot_x"].hints
+    assert first.diagnosis == "unknown"
     assert not any(n.startswith("Hint") for n in first.notes)
     assert f"Hint: {hints[0]}" in second.notes
     assert f"Hint: {hints[1]}" in third.notes
     assert ol.check("principal.rot_x", S.rot_x()).status == "correct"
+
+
+def test_hint_follows_the_named_mistake():
+    """The QR attempt gets the hint about QR, not the first hint of the exercise."""
+    ex = REGISTRY["composition.normalize"]
+    ol.check(ex.id, _gram_schmidt)
+    second = ol.check(ex.id, _gram_schmidt)
+    gram = next(d for d in ex.diagnoses if d.key == "gram-schmidt")
+    assert second.diagnosis == "gram-schmidt"
+    assert f"Hint: {gram.hint}" in second.notes
 
 
 @pytest.mark.parametrize("exercise_id", list(REGISTRY))

@@ -65,6 +65,12 @@ R_x = Payload()
 '''
 
 
+@pytest.fixture(autouse=True)
+def _in_tmp(tmp_path, monkeypatch):
+    """Each test runs in its own folder: the course secret grade makes lands there."""
+    monkeypatch.chdir(tmp_path)
+
+
 def build_class(root: Path, marker: Path) -> None:
     def put(student, name, nb=None, text=None):
         folder = root / student
@@ -135,7 +141,8 @@ def graded(tmp_path_factory):
     out = base / "out"
     summary = grade.main(submissions=str(subs), db=str(out / "gb.sqlite"), csv=str(out / "grades.csv"),
                          feedback=str(out / "feedback"), gradescope=str(out / "results.json"), jobs=2,
-                         cell_timeout=CELL_TIMEOUT, timeout=120, memory=2048)
+                         cell_timeout=CELL_TIMEOUT, timeout=120, memory=2048,
+                         secret=str(base / "course.secret"))
     conn = sqlite3.connect(out / "gb.sqlite")
     yield {"subs": subs, "out": out, "conn": conn, "summary": summary, "marker": marker, "before": before}
     conn.close()

@@ -23,6 +23,11 @@ class AnswerError(ValueError):
 
 _MAX_ITEMS = 10_000
 _MAX_NODES = 20_000
+#: Complex results whose imaginary part is this small (relative) are read as real numbers
+#: (Rodrigues by an eigendecomposition returns complex arrays with zero imaginary part).
+_IMAG_TOL = 1e-9
+#: Largest number of decimal digits a number built from an answer's tree may have.
+_MAX_DIGITS = 200
 
 
 def _describe(obj) -> str:
@@ -39,6 +44,11 @@ def _plain_number(x) -> float | None:
     if t in (np.float64, np.float32, np.float16, np.int64, np.int32, np.int16, np.int8,
              np.uint64, np.uint32, np.uint16, np.uint8):
         return float(x)
+    if t is complex or t is np.complex128 or t is np.complex64:
+        z = complex(x)
+        if abs(z.imag) <= _IMAG_TOL * max(1.0, abs(z.real)):
+            return z.real
+        raise AnswerError(f"a complex number with imaginary part {z.imag:.2g}: a rotation is real")
     return None
 
 
@@ -63,13 +73,22 @@ def to_nested(obj, depth: int = 0, budget=None):
         if base.dtype.kind in "iuf":
             budget[0] -= base.size
             return np.array(base, dtype=np.float64, copy=True).tolist()
+        if base.dtype.kind == "c":
+            budget[0] -= base.size
+            z = np.array(base, dtype=np.complex128, copy=True)
+            imag = float(np.abs(z.imag).max()) if z.size else 0.0
+            if imag > _IMAG_TOL * max(1.0, float(np.abs(z.real).max()) if z.size else 1.0):
+                raise AnswerError(f"complex values with imaginary parts up to {imag:.2g}: a rotation "
+                                  "is real")
+            return z.real.tolist()
         if base.dtype.kind == "O":
             return [to_nested(e, depth + 1, budget) for e in base.tolist()] if base.ndim else \
                 to_nested(base.item(), depth + 1, budget)
         raise AnswerError(f"an array of dtype {base.dtype} cannot be read as numbers")
     if type(obj) in (list, tuple):
         if len(obj) > budget[0]:
-            raise AnswerError(f"too large: a {type(obj).__name__} of {len(obj)} items")
+            raise AnswerError(f"too large: a {type(obj).__name__} of {len(obj)} items in all")
+        budget[0] -= len(obj)          # every item counts, so a deep empty bomb stops early
         return [to_nested(e, depth + 1, budget) for e in obj]
     sym = _sympy_number(obj)
     if sym is not None:
@@ -122,8 +141,9 @@ def to_float_array(obj, shape: tuple[int, ...], what: str) -> np.ndarray:
     except ValueError:
         raise AnswerError(f"a ragged list cannot be read as {what} of shape {shape}") from None
     if a.shape != shape:
-        if a.size == math.prod(shape) and a.ndim != len(shape):
-            a = a.reshape(shape)
+        if a.size == math.prod(shape) and tuple(n for n in a.shape if n != 1) == \
+                tuple(n for n in shape if n != 1):
+            a = a.reshape(shape)          # a column (3, 1) or a row (1, 3) for a 3-vector
         else:
             raise AnswerError(f"expected {what} of shape {shape}, got shape {a.shape}")
     return a
@@ -131,14 +151,22 @@ def to_float_array(obj, shape: tuple[int, ...], what: str) -> np.ndarray:
 
 # --- sympy expressions as trees of plain data -------------------------------------------
 
+#: Functions that are not smooth in the angles: a rotation matrix is an analytic function of
+#: its parameters, and an answer built with these can agree with the reference at any finite
+#: set of test points while being wrong elsewhere, so it is refused with a message.
+NON_SMOOTH = ("sign", "Abs", "Piecewise", "floor", "ceiling", "Heaviside", "Max", "Min",
+              "frac", "Mod", "DiracDelta", "ITE")
+
+
 def _allowed():
     import sympy as sp
 
     heads = {
         sp.Add: "Add", sp.Mul: "Mul", sp.Pow: "Pow",
-        sp.sin: "sin", sp.cos: "cos", sp.tan: "tan", sp.asin: "asin", sp.acos: "acos",
-        sp.atan: "atan", sp.atan2: "atan2", sp.exp: "exp", sp.log: "log", sp.Abs: "Abs",
-        sp.sign: "sign",
+        sp.sin: "sin", sp.cos: "cos", sp.tan: "tan", sp.cot: "cot", sp.sec: "sec", sp.csc: "csc",
+        sp.asin: "asin", sp.acos: "acos", sp.atan: "atan", sp.atan2: "atan2",
+        sp.sinh: "sinh", sp.cosh: "cosh", sp.exp: "exp", sp.log: "log",
+        sp.re: "re", sp.im: "im", sp.conjugate: "conjugate",
     }
     return heads, {v: k for k, v in heads.items()}
 
@@ -153,17 +181,26 @@ def _heads():
     return _HEADS
 
 
+def _matrix_types():
+    import sympy as sp
+
+    return (sp.MutableDenseMatrix, sp.ImmutableDenseMatrix, sp.MutableSparseMatrix,
+            sp.ImmutableSparseMatrix)
+
+
 def to_tree(expr):
     """A sympy expression or Matrix as a tree of tuples, lists, strings and ints.
 
     Nodes: ``["Symbol", name]``, ``["Integer", "123"]``, ``["Rational", p, q]``,
-    ``["Float", "1.5"]``, ``["pi"]``, ``["E"]``, ``[head, child, ...]`` for
-    Add, Mul, Pow, sin, cos, ... and ``["Matrix", rows, cols, entry, ...]``.  Only exact
-    sympy types are read; anything else raises AnswerError.
+    ``["Float", "1.5"]``, ``["pi"]``, ``["E"]``, ``["I"]``, ``[head, child, ...]`` for
+    Add, Mul, Pow, sin, cos, exp, re, im, ... and ``["Matrix", rows, cols, entry, ...]`` (dense
+    or sparse).  Only exact sympy types are read; anything else raises AnswerError, and so do
+    the non-smooth functions (:data:`NON_SMOOTH`).
     """
     import sympy as sp
 
     to_head, _ = _heads()
+    matrices = _matrix_types()
     count = [0]
 
     def walk(e, depth):
@@ -184,15 +221,23 @@ def to_tree(expr):
             return ["pi"]
         if t is type(sp.E):
             return ["E"]
+        if t is type(sp.I):
+            return ["I"]
         if t in to_head:
             return [to_head[t], *[walk(a, depth + 1) for a in e.args]]
-        if t in (sp.Matrix, sp.ImmutableMatrix, sp.MutableDenseMatrix, sp.ImmutableDenseMatrix):
+        if t in matrices:
             rows, cols = int(e.shape[0]), int(e.shape[1])
             if rows * cols > 100:
                 raise AnswerError(f"a {rows}x{cols} matrix is too large")
-            return ["Matrix", rows, cols, *[walk(x, depth + 1) for x in e]]
+            return ["Matrix", rows, cols, *[walk(e[i, j], depth + 1)
+                                            for i in range(rows) for j in range(cols)]]
         if isinstance(e, sp.Basic):
-            raise AnswerError(f"the expression contains {t.__name__}, which the checker does not read")
+            name = t.__name__
+            if name in NON_SMOOTH:
+                raise AnswerError(f"the expression uses {name}(), which is not smooth in the angles; "
+                                  "a rotation matrix is built from sin, cos and polynomials only, so "
+                                  "write it without sign, Abs, Piecewise, floor, Heaviside, Max or Min")
+            raise AnswerError(f"the expression contains {name}, which the checker does not read")
         v = _plain_number(e)
         if v is not None:
             return ["Float", repr(v)] if type(e) is not int else ["Integer", str(e)]
@@ -201,19 +246,34 @@ def to_tree(expr):
     return walk(expr, 0)
 
 
+def _digits(x) -> float:
+    """Decimal digits of a sympy number's numerator and denominator (0 for others)."""
+    import sympy as sp
+
+    if isinstance(x, sp.Rational):
+        return max(len(str(abs(int(x.p)))), len(str(int(x.q))))
+    return 0
+
+
 def from_tree(tree, symbols: dict | None = None):
     """Rebuild a sympy object from :func:`to_tree` output (pure data in, no eval).
 
     ``symbols`` maps names to the Symbol objects to use (so answers whose symbols have
-    other assumptions match by name); other names become plain real symbols.
+    other assumptions match by name); other names become plain real symbols.  Budgets: at most
+    ``_MAX_NODES`` nodes, and no number of more than ``_MAX_DIGITS`` digits (a power such as
+    ``10**(10**8)`` in a short tree is refused before it is computed).
     """
     import sympy as sp
 
     _, from_head = _heads()
     symbols = symbols or {}
+    count = [0]
 
     def build(node, depth):
-        if depth > 200 or type(node) is not list or not node or type(node[0]) is not str:
+        count[0] += 1
+        if count[0] > _MAX_NODES or depth > 200:
+            raise AnswerError("the expression is too large to check")
+        if type(node) is not list or not node or type(node[0]) is not str:
             raise AnswerError("malformed expression tree")
         head, rest = node[0], node[1:]
         if head == "Symbol":
@@ -231,14 +291,32 @@ def from_tree(tree, symbols: dict | None = None):
             return sp.pi
         if head == "E":
             return sp.E
+        if head == "I":
+            return sp.I
         if head == "Matrix":
+            if len(rest) < 2:
+                raise AnswerError("malformed matrix tree")
             rows, cols = rest[0], rest[1]
             if type(rows) is not int or type(cols) is not int or not (0 < rows * cols <= 100) \
                     or len(rest) != 2 + rows * cols:
                 raise AnswerError("malformed matrix tree")
             return sp.Matrix(rows, cols, [build(x, depth + 1) for x in rest[2:]])
+        if head == "Pow":
+            if len(rest) != 2:
+                raise AnswerError("malformed power in expression tree")
+            base, expo = build(rest[0], depth + 1), build(rest[1], depth + 1)
+            if isinstance(expo, sp.Number) and isinstance(base, sp.Number) and base != 0:
+                size = max(_digits(base), 1) * float(abs(expo))
+                if size > _MAX_DIGITS:
+                    raise AnswerError("a number in the expression is too large to check")
+            elif isinstance(expo, sp.Number) and abs(expo) > 1000:
+                raise AnswerError("a power in the expression is too large to check")
+            return sp.Pow(base, expo)
         if head in from_head:
-            return from_head[head](*[build(x, depth + 1) for x in rest])
+            value = from_head[head](*[build(x, depth + 1) for x in rest])
+            if _digits(value) > _MAX_DIGITS:
+                raise AnswerError("a number in the expression is too large to check")
+            return value
         raise AnswerError(f"unknown node {head[:30]!r} in expression tree")
 
     return build(tree, 0)
@@ -252,24 +330,40 @@ def _string(rest, i) -> str:
 
 def _int(rest, i) -> int:
     s = _string(rest, i)
-    if not (s.lstrip("-").isdigit()):
+    if not (s.lstrip("-").isdigit()) or len(s) > _MAX_DIGITS:
         raise AnswerError("malformed integer in expression tree")
     return int(s)
 
 
-def answer_tree(answer):
-    """A sympy answer as a tree; a 3x3 nested list of expressions is read entry by entry.
+def _entries(answer):
+    """A 3x3 container of expressions as nested lists, or None: lists, tuples, numpy object
+    arrays (``np.array(S.rot_z(t)) @ ...``) and sympy N-dim arrays (``sp.Array``)."""
+    t = type(answer)
+    mod = t.__module__ or ""
+    if t is np.ndarray:
+        if answer.dtype.kind != "O" or answer.shape != (3, 3):
+            return None
+        return [[answer[i, j] for j in range(3)] for i in range(3)]
+    if mod.startswith("sympy") and t.__name__ in ("ImmutableDenseNDimArray", "MutableDenseNDimArray",
+                                                  "ImmutableSparseNDimArray", "MutableSparseNDimArray"):
+        if tuple(answer.shape) != (3, 3):
+            raise AnswerError(f"expected a 3x3 array, got shape {tuple(answer.shape)}")
+        return [[answer[i, j] for j in range(3)] for i in range(3)]
+    if t in (list, tuple) and len(answer) == 3 and all(type(r) in (list, tuple) and len(r) == 3
+                                                      for r in answer):
+        return [list(r) for r in answer]
+    return None
 
-    ``...`` gives ``"not-attempted"``.  Raises AnswerError.
+
+def answer_tree(answer):
+    """A sympy answer as a tree; a 3x3 container of expressions is read entry by entry.
+
+    ``...`` gives ``"not-attempted"``.  Nested lists are read as rows (as ``sp.Matrix`` reads
+    them).  Raises AnswerError.
     """
     if answer is Ellipsis:
         return "not-attempted"
-    if isinstance(answer, (list, tuple)) and len(answer) == 3:
-        import sympy as sp
-
-        try:
-            rows = [[from_tree(to_tree(x)) for x in row] for row in answer]
-            return to_tree(sp.Matrix(rows))
-        except (AnswerError, TypeError, ValueError):
-            pass
+    rows = _entries(answer)
+    if rows is not None:
+        return ["Matrix", 3, 3, *[to_tree(x) for row in rows for x in row]]
     return to_tree(answer)

@@ -1,37 +1,35 @@
-"""Judging answers: equivalence that knows rotations, and diagnoses that name the mistake.
+"""Judging answers: one path from an answer to a Result, the same in a notebook and in the grader.
 
-Two halves, so the grader can run the untrusted one in a student's kernel:
+1. **Read** (:func:`orientlab.checker.probes.read_answer`): the answer becomes plain data.  A
+   function answer is called on the exercise's inputs, a sympy answer is walked into a tree,
+   a value into nested floats; all of it in a forked child with a time limit the answer cannot
+   disable.  In a notebook this runs in the student's kernel; when grading it runs in the
+   submission's sandboxed kernel, which sends the same data back as JSON.
+2. **Judge** (:func:`judge`): the plain data is compared with the reference in the checker's
+   own process, rotation-aware (:mod:`orientlab.checker.kinds`), and a wrong answer is
+   diagnosed by undoing the known mistakes on it (:mod:`orientlab.checker.exercises.base`).
 
-* :func:`run_probes` calls a function answer on the exercise's inputs and returns
-  its outputs as plain data (nested lists of floats, or an error record);
-* :func:`judge_outputs` and :func:`judge_tree` compare plain data with the
-  reference in the checker's own process and diagnose what is wrong.
-
-:func:`check` does both in the student's process.
+:func:`check` is read + judge on the public inputs; ``orientlab grade`` is read (in the kernel)
++ judge on the public and the hidden inputs.  The message is the same for the same answer.
 """
 
 from __future__ import annotations
 
-import math
 import os
 import warnings
 
 import numpy as np
 
-import orientlab as ol
-
-from .coerce import AnswerError, answer_tree, from_tree, to_float_array, to_nested
 from .exercises import REGISTRY, Exercise
-from .probes import run_probes
-from .result import Result
-
-_SHAPES = {"matrix": ((3, 3), "a 3x3 matrix"), "vector": ((3,), "a 3-vector"),
-           "quaternion": ((4,), "a quaternion [q0, q1, q2, q3]"),
-           "quaternion-exact": ((4,), "a quaternion [q0, q1, q2, q3]"),
-           "rpy": ((3,), "three angles (roll, pitch, yaw)"),
-           "axis-angle": ((4,), "a pair (axis, angle)")}
+from .kinds import output_of, plain
+from .probes import read_answer
+from .result import Result, result
+from .symbolic_judge import judge_tree
 
 _attempts: dict[str, int] = {}
+
+#: Results looser than the tolerance but within this are "right to low precision" (float32).
+_LOW_PRECISION = 1e-4
 
 
 def reset_attempts() -> None:
@@ -46,271 +44,247 @@ def _exercise(exercise_id) -> Exercise:
     return REGISTRY[exercise_id]
 
 
-# --- comparing ------------------------------------------------------------------------
-
-_TOL = 1e-8
-
-
-def _same(kind: str, a: np.ndarray, b: np.ndarray) -> bool:
-    """Whether output ``a`` is the reference ``b`` (rotation-aware)."""
-    if not np.isfinite(a).all():
-        return False
-    if kind == "matrix":
-        if ol.is_rotation_matrix(b) and ol.is_rotation_matrix(a, atol=1e-7):
-            return float(ol.angle_between(ol.project_to_so3(a), b)) <= _TOL
-        return np.abs(a - b).max() <= _TOL * max(1.0, np.abs(b).max())
-    if kind == "quaternion":
-        return min(np.abs(a - b).max(), np.abs(a + b).max()) <= _TOL
-    if kind == "rpy":
-        A = ol.matrix_from_rpy(*a)
-        B = ol.matrix_from_rpy(*b)
-        return float(ol.angle_between(A, B)) <= _TOL
-    if kind == "axis-angle":   # (v, phi) ~ (-v, -phi) ~ (v, phi + 2 pi): compare the rotations
-        axis, angle = a[:3], a[3]
-        if abs(np.linalg.norm(axis) - 1.0) > 1e-6:
-            return False
-        A = ol.matrix_from_axis_angle(axis, angle)
-        return float(ol.angle_between(A, ol.matrix_from_axis_angle(b[:3], b[3]))) <= _TOL
-    return np.abs(a - b).max() <= _TOL * max(1.0, np.abs(b).max())
+def _subject(ex) -> str:
+    return "your matrix" if ex.kind == "value" else "your function"
 
 
-def _flatten_axis_angle(value):
-    """``[[v1, v2, v3], phi]`` (an (axis, angle) pair as plain data) -> ``[v1, v2, v3, phi]``."""
-    if type(value) is list and len(value) == 2 and type(value[0]) is list and type(value[1]) is float:
-        return [*value[0], value[1]]
-    return value
+def _quiet(fn, *args):
+    with warnings.catch_warnings(), np.errstate(all="ignore"):
+        warnings.simplefilter("ignore")
+        return fn(*args)
 
 
 def _reference_outputs(ex: Exercise, probes) -> list:
-    shape = _SHAPES[ex.output][0]
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", ol.GimbalLockWarning)
-        return [np.asarray(_plain(ex.reference(*p.args)), dtype=float).reshape(shape) for p in probes]
-
-
-def _plain(value):
-    """A reference output as one flat array (an (axis, angle) pair becomes four numbers)."""
-    if isinstance(value, tuple) and len(value) == 2 and np.ndim(value[0]) == 1:
-        return np.r_[value[0], value[1]]
-    return value
+    shape = output_of(ex).shape
+    return [plain(_quiet(ex.reference, *p.args)).reshape(shape) for p in probes]
 
 
 def _variant_outputs(diag, probes):
     try:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", ol.GimbalLockWarning)
-            return [np.asarray(_plain(diag.variant(*p.args)), dtype=float) for p in probes]
+        return [plain(_quiet(diag.variant, *p.args)) for p in probes]
     except Exception:  # noqa: BLE001 - a variant undefined at an edge input
         return None
 
 
-def _hint(ex: Exercise, attempt: int) -> str:
-    if attempt < 2 or not ex.hints:
-        return ""
-    return "Hint: " + ex.hints[min(attempt - 2, len(ex.hints) - 1)]
+# --- diagnosing ---------------------------------------------------------------------------
 
-
-def _result(ex, status, message, diagnosis=None, notes=(), attempt=0) -> Result:
-    score = float(ex.points) if status == "correct" else 0.0
-    notes = tuple(notes)
-    if status == "incorrect":
-        hint = _hint(ex, attempt)
-        if hint:
-            notes = notes + (hint,)
-    return Result(ex.id, status, score, float(ex.points), message, diagnosis, notes)
-
-
-def judge_outputs(ex: Exercise, records: list, attempt: int = 0) -> Result:
-    """Judge a function answer from the plain-data records :func:`run_probes` returned."""
-    probes = ex.probes()
-    if len(records) != len(probes) or not all(type(r) is dict for r in records):
-        return _result(ex, "invalid", "The answer's outputs could not be read.")
-    shape, what = _SHAPES[ex.output]
-    if any(r.get("not_attempted") for r in records):
-        return _result(ex, "not-attempted",
-                       f"Not attempted yet: write {ex.expects} in place of `...`.")
-    outputs = []
-    for r, p in zip(records, probes, strict=True):
-        if "error" in r:
-            text = str(r["error"])[:300]
-            if text.startswith("timeout"):
-                return _result(ex, "incorrect",
-                               f"Your function did not finish for {p.label} ({text}).",
-                               "timeout", attempt=attempt)
-            return _result(ex, "incorrect", f"Your function raised {text} for {p.label}.",
-                           "exception", attempt=attempt)
-        if "invalid" in r:
-            return _result(ex, "invalid", f"For {p.label} your function returned something "
-                           f"that is not {what}: {r['invalid']}.")
-        value = r.get("ok")
-        if ex.output == "axis-angle":
-            value = _flatten_axis_angle(value)
+def _covered(ex, diag, outputs, probes, refs, wrong) -> set | None:
+    """The indices of the wrong outputs that ``diag`` accounts for, or None if it does not apply."""
+    out = output_of(ex)
+    bad = {i for i, w in enumerate(wrong) if w}
+    if diag.raw:
+        return None
+    if diag.test is not None:
         try:
-            outputs.append(to_float_array(value, shape, what))
-        except AnswerError as exc:
-            extra = ""
-            if ex.output == "vector" and "(4,)" in str(exc):
-                extra = " Return the vector part of q p q* (three numbers), not the whole quaternion."
-            return _result(ex, "invalid", f"For {p.label} your function returned the wrong "
-                           f"kind of value: {exc}.{extra}")
-    refs = _reference_outputs(ex, probes)
-    if ex.accept is not None:
-        same = [bool(np.isfinite(o).all()) and bool(ex.accept(o)) for o in outputs]
-    else:
-        same = [_same(ex.output, o, ref) for o, ref in zip(outputs, refs, strict=True)]
-    if all(same):
-        notes = []
-        if ex.output == "quaternion" and ex.notes_if_negated and any(
-                np.abs(o - ref).max() > _TOL for o, ref in zip(outputs, refs, strict=True)):
-            notes.append(ex.notes_if_negated)
-        text = "Correct." if ex.kind == "value" else (
-            f"Correct on all {len(probes)} test inputs, including the edge cases.")
-        return _result(ex, "correct", text, notes=notes)
-    diagnosis = _diagnose_outputs(ex, outputs, probes, refs, [not x for x in same])
-    if diagnosis is not None:
-        return _result(ex, "incorrect", diagnosis.message, diagnosis.key, attempt=attempt)
-    nan = [p.label for o, p in zip(outputs, probes, strict=True) if not np.isfinite(o).all()]
-    if nan:
-        return _result(ex, "incorrect", f"Your function returned NaN or inf for {nan[0]}.",
-                       "nan", attempt=attempt)
-    wrong = [p.label for s, p in zip(same, probes, strict=True) if not s]
-    return _result(ex, "incorrect",
-                   f"Wrong for {len(wrong)} of {len(probes)} test inputs, for example {wrong[0]}; "
-                   f"right for {len(probes) - len(wrong)}.", "unknown", attempt=attempt)
+            present = bool(diag.test(outputs, probes, wrong))
+        except Exception:  # noqa: BLE001 - a test undefined on these outputs
+            return None
+        if not present:
+            return None
+        return {i for i in bad if probes[i].tags & diag.where} if diag.where else bad
+    if diag.repair is not None:
+        try:
+            repaired = [np.asarray(_quiet(diag.repair, o, *p.args), float).reshape(o.shape)
+                        for o, p in zip(outputs, probes, strict=True)]
+        except Exception:  # noqa: BLE001
+            return None
+        fixed = {i for i in bad if out.same(repaired[i], refs[i])}
+        return fixed if fixed == bad else None
+    variants = _variant_outputs(diag, probes)
+    if variants is None:
+        return None
+    variants = [v.reshape(r.shape) for v, r in zip(variants, refs, strict=True)]
+    if all(out.same(v, r) for v, r in zip(variants, refs, strict=True)):
+        return None           # the variant is right on every input: it says nothing
+    if all(out.same(o, v) or np.allclose(o, v, atol=1e-9, equal_nan=True)
+           for o, v in zip(outputs, variants, strict=True)):
+        return bad
+    return None
 
 
-def _diagnose_outputs(ex, outputs, probes, refs, wrong):
+def _single(ex, outputs, probes, refs, wrong):
+    """The one diagnosis that explains every wrong output, or None."""
+    bad = {i for i, w in enumerate(wrong) if w}
     for diag in ex.diagnoses:
-        if diag.test is not None:
-            try:
-                if diag.test(outputs, probes, wrong):
-                    return diag
-            except Exception:  # noqa: BLE001
-                continue
-            continue
-        variants = _variant_outputs(diag, probes)
-        if variants is None:
-            continue
-        informative = [not _same(ex.output, v.reshape(r.shape), r) for v, r in
-                       zip(variants, refs, strict=True)]
-        if not any(informative):
-            continue
-        if all(_same(ex.output, o, v.reshape(o.shape)) or np.allclose(o, v.reshape(o.shape), atol=1e-9)
-               for o, v in zip(outputs, variants, strict=True)):
+        if _covered(ex, diag, outputs, probes, refs, wrong) == bad:
             return diag
     return None
 
 
-# --- sympy answers --------------------------------------------------------------------
+def _diagnose(ex, outputs, probes, refs, wrong):
+    """(key, message, diagnosis) for the mistake(s) that explain the outputs, or None.
 
-def _symbols(ex):
-    from orientlab import symbolic as S
-    return {name: getattr(S, name) for name in ex.symbols}
+    One mistake first; then two: a repair and whatever explains the rest (degrees *and* no
+    gimbal-lock branch), or two mistakes at different edges (NaN at the identity *and* wrong
+    at pi), named together.
+    """
+    diag = _single(ex, outputs, probes, refs, wrong)
+    if diag is not None:
+        return diag.key, diag.message, diag
+    out = output_of(ex)
+    bad = {i for i, w in enumerate(wrong) if w}
+
+    def two(first, second):
+        return (f"{first.key}+{second.key}", f"Two mistakes. {first.message} And: {second.message}",
+                first)
+
+    for first in ex.diagnoses:
+        if first.repair is None:
+            continue
+        try:
+            repaired = [np.asarray(_quiet(first.repair, o, *p.args), float).reshape(o.shape)
+                        for o, p in zip(outputs, probes, strict=True)]
+        except Exception:  # noqa: BLE001
+            continue
+        still = [not out.same(r, ref) for r, ref in zip(repaired, refs, strict=True)]
+        if still == list(wrong):
+            continue
+        second = _single(ex, repaired, probes, refs, still)
+        if second is not None and second.key != first.key:
+            return two(first, second)
+    local = [(d, _covered(ex, d, outputs, probes, refs, wrong)) for d in ex.diagnoses if d.where]
+    local = [(d, c) for d, c in local if c]
+    for i, (d1, c1) in enumerate(local):
+        for d2, c2 in local[i + 1:]:
+            if d1.key != d2.key and c1 | c2 == bad:
+                return two(d1, d2)
+    return None
 
 
-def _sample_points(ex, n=12):
-    rng = np.random.default_rng(12345)
-    if ex.unit_quaternion:
-        q = rng.standard_normal((n, 4))
-        return q / np.linalg.norm(q, axis=1, keepdims=True)
-    return rng.uniform(-math.pi, math.pi, (n, len(ex.symbols)))
-
-
-def _evaluate(M, symbols, points):
-    """Numeric values of a sympy Matrix at points; None where it cannot be evaluated."""
-    import sympy as sp
-
-    f = sp.lambdify(symbols, M, modules="numpy")
-    vals = []
-    with np.errstate(all="ignore"):
-        for pt in points:
-            try:
-                v = np.array(f(*pt), dtype=complex)
-            except Exception:  # noqa: BLE001 - e.g. division by zero in the answer
-                return None
-            if np.abs(v.imag).max() > 1e-12:
-                return None
-            vals.append(v.real)
-    return np.array(vals)
-
-
-def judge_tree(ex: Exercise, tree, attempt: int = 0) -> Result:
-    """Judge a sympy answer given as a tree of plain data (see coerce.to_tree)."""
-    import sympy as sp
-
-    if tree == "not-attempted":
-        return _result(ex, "not-attempted", f"Not attempted yet: assign {ex.expects} to "
-                       f"`{ex.variable}` in place of `...`.")
-    syms = _symbols(ex)
-    try:
-        M = from_tree(tree, syms)
-    except AnswerError as exc:
-        return _result(ex, "invalid", f"Expected {ex.expects}: {exc}.")
-    except (TypeError, ValueError, RecursionError):
-        return _result(ex, "invalid", f"Expected {ex.expects}; the expression could not be read.")
-    if not isinstance(M, sp.MatrixBase):
-        return _result(ex, "invalid", f"Expected {ex.expects}, got a single expression.")
-    if M.shape != (3, 3):
-        return _result(ex, "invalid", f"Expected {ex.expects}, got a {M.shape[0]}x{M.shape[1]} matrix.")
-    unknown = sorted(str(s) for s in M.free_symbols if str(s) not in syms)
-    if unknown:
-        msg = f"Your matrix uses {', '.join(unknown)}; expected only {', '.join(ex.symbols)}."
-        if ex.unit_quaternion and "q4" in unknown:
-            msg += (" The lecture's slide numbers the components q1..q4 with q1 the scalar; in this "
-                    "workbook q = q0 + q1 i + q2 j + q3 k, so the scalar is q0.")
-        return _result(ex, "invalid", msg)
-    order = [syms[n] for n in ex.symbols]
-    points = _sample_points(ex)
-    ref = ex.reference()
-    ref_vals = _evaluate(ref, order, points)
-    vals = _evaluate(M, order, points)
-    if vals is not None and np.abs(vals - ref_vals).max() <= 1e-9:
-        return _prove(ex, M, ref, order)
+def _raw_diagnosis(ex, records, probes):
+    """A diagnosis whose wrong answer has another shape (R * x for R @ x), or None."""
     for diag in ex.diagnoses:
-        v = _evaluate(diag.variant(), order, points)
-        if vals is not None and v is not None and np.abs(vals - v).max() <= 1e-9:
-            return _result(ex, "incorrect", diag.message, diag.key, attempt=attempt)
-    if vals is None:
-        return _result(ex, "incorrect", "Your matrix cannot be evaluated at some angles "
-                       "(a division by zero or a complex value).", "unknown", attempt=attempt)
-    bad = np.abs(vals - ref_vals).max(axis=0) > 1e-9
-    det = np.linalg.det(vals)
-    gram = np.einsum("nki,nkj->nij", vals, vals) - np.eye(3)
-    entries = ", ".join(f"({r + 1}, {c + 1})" for r, c in zip(*np.nonzero(bad), strict=True))
-    msg = f"Not yet: the entries {entries} are wrong." if bad.sum() > 1 else \
-        f"Not yet: entry {entries} is wrong."
-    if np.abs(gram).max() > 1e-9:
-        msg += " Your matrix is not orthonormal for every angle, so it is not a rotation."
-    elif (det < 0).any():
-        msg += " Its determinant is -1: it is a reflection, not a rotation."
-    return _result(ex, "incorrect", msg, "unknown", attempt=attempt)
+        if not diag.raw:
+            continue
+        variants = _variant_outputs(diag, probes)
+        if variants is None:
+            continue
+        try:
+            got = [np.array(r["ok"], dtype=float) for r in records]
+        except (ValueError, TypeError, KeyError):
+            return None
+        if all(g.shape == v.shape and np.allclose(g, v, atol=1e-9)
+               for g, v in zip(got, variants, strict=True)):
+            return diag
+    return None
 
 
-def _prove(ex, M, ref, order):
-    import sympy as sp
+# --- judging --------------------------------------------------------------------------------
 
-    diff = M - ref
-    if ex.unit_quaternion:
-        norm = sum(s**2 for s in order) - 1
-        proved = True
-        for e in diff:
-            e = sp.expand(e)
-            if e == 0:
-                continue
-            try:
-                _, rem = sp.reduced(e, [norm], *order)
-            except (sp.PolynomialError, sp.polys.polyerrors.PolificationFailed, TypeError):
-                proved = False
-                break
-            if sp.expand(rem) != 0:
-                proved = False
-                break
+def not_attempted(ex) -> Result:
+    verb = "define" if ex.kind == "function" else "assign"
+    return result(ex, "not-attempted", f"Not attempted yet: {verb} {ex.expects} "
+                  f"(`{ex.variable}`) in place of `...`.")
+
+
+def _error_result(ex, text, probe, attempt):
+    if text.startswith(("timeout", "skipped")):
+        return result(ex, "incorrect", f"{_subject(ex).capitalize()} did not finish for "
+                      f"{probe.label} ({text.removeprefix('timeout: ')}).", "timeout", attempt=attempt)
+    if text.startswith("died"):
+        return result(ex, "incorrect", f"For {probe.label} {text.removeprefix('died: ')}.", "died",
+                      attempt=attempt)
+    if "'ellipsis'" in text or "ellipsis" in text.split(":")[-1]:
+        uses = ", ".join(f"`{v}`" for v in ex.depends_on)
+        which = f"{uses}, which it calls," if uses else "a function it calls"
+        return result(ex, "incorrect", f"{_subject(ex).capitalize()} uses {which} but that is not "
+                      f"finished yet: it still returns `...` ({text}). Finish and check it first.",
+                      "unfinished dependency", attempt=attempt)
+    return result(ex, "incorrect", f"{_subject(ex).capitalize()} raised {text} for {probe.label}.",
+                  "exception", attempt=attempt)
+
+
+def judge_records(ex: Exercise, records: list, probes=None, attempt: int = 0) -> Result:
+    """Judge a function (or value) answer from the plain-data records the reader returned."""
+    probes = ex.all_probes() if probes is None else probes
+    out = output_of(ex)
+    if type(records) is not list or len(records) != len(probes) or \
+            not all(type(r) is dict for r in records):
+        return result(ex, "invalid", "The answer's outputs could not be read.")
+    if any(r.get("not_attempted") for r in records):
+        return not_attempted(ex)
+    outputs = []
+    for r, p in zip(records, probes, strict=True):
+        if "error" in r:
+            return _error_result(ex, str(r["error"])[:300], p, attempt)
+        if "invalid" in r:
+            return result(ex, "invalid", f"For {p.label} {_subject(ex)} returned something "
+                          f"that is not {out.what}: {str(r['invalid'])[:300]}.")
+        try:
+            outputs.append(out.read(r.get("ok")))
+        except Exception as exc:  # noqa: BLE001 - AnswerError, or numbers numpy cannot take
+            diag = _raw_diagnosis(ex, records, probes)
+            if diag is not None:
+                return result(ex, "incorrect", diag.message, diag.key, attempt=attempt, diag=diag)
+            extra = ""
+            if ex.output == "vector" and "(4,)" in str(exc):
+                extra = " Return the vector part of q p q* (three numbers), not the whole quaternion."
+            where = "" if ex.kind == "value" else f"For {p.label} "
+            return result(ex, "invalid", f"{where}{_subject(ex) if where else 'This'} is the wrong "
+                          f"kind of value: {exc}.{extra}")
+    refs = _reference_outputs(ex, probes)
+    if ex.accept is not None:
+        same = [bool(np.isfinite(o).all()) and bool(ex.accept(o)) for o in outputs]
     else:
-        proved = all(sp.simplify(sp.expand_trig(e)) == 0 for e in diff)
-    notes = () if proved else ("Equal at 12 random points; sympy could not simplify the "
-                               "difference to 0, so the form is unusual but the values agree.",)
-    extra = " (using q0^2 + q1^2 + q2^2 + q3^2 = 1)" if ex.unit_quaternion and proved else ""
-    return _result(ex, "correct", f"Correct: your matrix equals the reference{extra}.", notes=notes)
+        same = [out.same(o, ref) for o, ref in zip(outputs, refs, strict=True)]
+    if all(same):
+        notes = []
+        if ex.notes_if_negated and any(np.abs(o - ref).max() > out.tol
+                                       for o, ref in zip(outputs, refs, strict=True)):
+            notes.append(ex.notes_if_negated)
+        hidden = sum("hidden" in p.tags for p in probes)
+        text = "Correct." if ex.kind == "value" else (
+            f"Correct on all {len(probes)} test inputs, including the edge cases"
+            + (f" and {hidden} hidden grading inputs." if hidden else "."))
+        return result(ex, "correct", text, notes=notes)
+    wrong = [not s for s in same]
+    found = _diagnose(ex, outputs, probes, refs, wrong)
+    if found is not None:
+        key, message, diag = found
+        return result(ex, "incorrect", message, key, attempt=attempt, diag=diag)
+    nan = [p.label for o, p in zip(outputs, probes, strict=True) if not np.isfinite(o).all()]
+    if nan:
+        return result(ex, "incorrect", f"{_subject(ex).capitalize()} returned NaN or inf for {nan[0]}.",
+                      "nan", attempt=attempt)
+    if ex.accept is None and all(out.same(o, ref, _LOW_PRECISION)
+                                 for o, ref in zip(outputs, refs, strict=True)):
+        return result(ex, "incorrect", "Nearly: the results are right to about 1e-6 but not to "
+                      f"{out.tol:g}. Is something computed in float32, or rounded? Use float64 "
+                      "(numpy's default) and keep every digit.", "low precision", attempt=attempt)
+    bad = [p.label for s, p in zip(same, probes, strict=True) if not s]
+    if ex.kind == "value":
+        return result(ex, "incorrect", f"Not yet: this is not {ex.expects}.", "unknown",
+                      attempt=attempt)
+    return result(ex, "incorrect",
+                  f"Wrong for {len(bad)} of {len(probes)} test inputs, for example {bad[0]}; "
+                  f"right for {len(probes) - len(bad)}.", "unknown", attempt=attempt)
+
+
+def judge(ex: Exercise, item, *, probes=None, attempt: int = 0, secret: bytes | None = None) -> Result:
+    """The verdict on one answer read as plain data (by ``read_answer``, here or in a kernel).
+
+    ``probes`` are the inputs a function answer was called on (the public ones by default);
+    ``secret`` adds the hidden sympy sample points.  Never raises because of ``item``.
+    """
+    try:
+        if type(item) is not dict:
+            return result(ex, "invalid", "The answer could not be read.")
+        if item.get("missing"):
+            return result(ex, "not-attempted", f"`{ex.variable}` is not defined in the notebook.")
+        if item.get("not_attempted") or item.get("tree") == "not-attempted":
+            return not_attempted(ex)
+        if "invalid" in item:
+            return result(ex, "invalid", f"Expected {ex.expects}: {str(item['invalid'])[:300]}.")
+        if ex.kind == "sympy" and "tree" in item:
+            return judge_tree(ex, item["tree"], attempt, bool(item.get("from_list")), secret)
+        if ex.kind in ("function", "value") and "records" in item:
+            return judge_records(ex, item["records"], probes, attempt)
+        return result(ex, "invalid", "The answer could not be read.")
+    except KeyboardInterrupt:
+        raise
+    except BaseException as exc:  # noqa: BLE001 - whatever the data, only this exercise is lost
+        return result(ex, "invalid", f"The answer could not be judged ({type(exc).__name__}); "
+                      f"expected {ex.expects}.")
 
 
 # --- the student's entry point --------------------------------------------------------
@@ -334,6 +308,10 @@ def check(exercise_id: str, answer) -> Result:
 
     Notes
     -----
+    The answer is read in a child process with a time limit (a function answer's calls get
+    2.4 s in all): whatever it does, the notebook's kernel goes on.  Output the answer prints
+    while it is checked is not shown.
+
     For CI only: with the environment variable ``ORIENTLAB_EXPECT`` set to a status
     (``correct`` for the source notebooks, ``not-attempted`` for the release), a check
     whose status differs raises AssertionError, so nbval fails the notebook.
@@ -346,42 +324,34 @@ def check(exercise_id: str, answer) -> Result:
     """
     ex = _exercise(exercise_id)
     attempt = _attempts.get(ex.id, 0) + 1
+    probes = ex.all_probes()
     try:
-        result = _check(ex, answer, attempt)
-    except Exception as exc:  # noqa: BLE001 - the contract: never raise because of an answer
-        result = _result(ex, "invalid", f"The answer could not be checked ({type(exc).__name__}); "
-                         f"expected {ex.expects}.")
-    if result.status == "incorrect":
+        item = read_answer(answer, ex.kind, [p.args for p in probes])
+    except Exception as exc:  # noqa: BLE001 - e.g. no process could be forked
+        item = {"invalid": f"the answer could not be read ({type(exc).__name__})"}
+    res = judge(ex, item, probes=probes, attempt=attempt)
+    if res.status == "incorrect":
         _attempts[ex.id] = attempt
     expected = os.environ.get("ORIENTLAB_EXPECT")
-    if expected and result.status != expected:
-        raise AssertionError(f"ORIENTLAB_EXPECT={expected}: {ex.id} is {result.status}: "
-                             f"{result.message}")
-    return result
+    if expected and res.status != expected:
+        raise AssertionError(f"ORIENTLAB_EXPECT={expected}: {ex.id} is {res.status}: {res.message}")
+    return res
 
 
-def _check(ex: Exercise, answer, attempt: int) -> Result:
-    if ex.kind == "sympy":
-        try:
-            tree = answer_tree(answer)
-        except AnswerError as exc:
-            return _result(ex, "invalid", f"Expected {ex.expects}: {exc}.")
-        return judge_tree(ex, tree, attempt)
-    if answer is Ellipsis:
-        return _result(ex, "not-attempted", f"Not attempted yet: define {ex.expects}.")
-    if ex.kind == "value":
-        try:
-            records = [{"ok": to_nested(answer)}]
-        except AnswerError as exc:
-            return _result(ex, "invalid", f"Expected {ex.expects}: {exc}.")
-        return judge_outputs(ex, records, attempt)
-    if not callable(answer):
-        return _result(ex, "invalid", f"Expected {ex.expects}; got a {type(answer).__name__}, "
-                       "which cannot be called.")
-    records = run_probes(answer, [p.args for p in ex.probes()])
-    return judge_outputs(ex, records, attempt)
+def quiet_check(exercise_id: str, answer) -> Result:
+    """:func:`check` without counting an attempt or honouring ``ORIENTLAB_EXPECT``."""
+    ex = _exercise(exercise_id)
+    probes = ex.all_probes()
+    try:
+        item = read_answer(answer, ex.kind, [p.args for p in probes])
+    except Exception as exc:  # noqa: BLE001
+        item = {"invalid": f"the answer could not be read ({type(exc).__name__})"}
+    return judge(ex, item, probes=probes)
 
 
 def exercises() -> list[dict]:
     """The registry: one dict per exercise with id, notebook, variable, points, kind, expects."""
     return [ex.summary() for ex in REGISTRY.values()]
+
+
+__all__ = ["check", "exercises", "judge", "judge_records", "judge_tree", "reset_attempts"]

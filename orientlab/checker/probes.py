@@ -1,14 +1,27 @@
-"""Calling a student's function on test inputs, with a time limit, returning plain data.
+"""Reading a student's answer into plain data, under a time limit the answer cannot disable.
 
 This module is self-contained on purpose: besides the student's process (``check``), its
 source runs inside a grading kernel next to :mod:`orientlab.checker.coerce`, so it imports
 nothing from orientlab at run time there.
+
+Everything that touches the student's object (calling a function answer, reading its result,
+walking a sympy answer's tree) runs in a forked child process (:func:`run_isolated`) that the
+parent kills at a deadline.  The answer may loop, disable ``signal`` timers, raise
+``KeyboardInterrupt``, call ``os._exit`` or exhaust memory: only the child suffers, and the
+parent records what happened.  Where ``fork`` does not exist (Windows) the same code runs in
+the process itself with a best-effort ``signal`` timer.
 """
 
 from __future__ import annotations
 
+import io
+import json
+import os
+import select
 import signal
+import sys
 import threading
+import time
 import traceback
 import warnings
 from contextlib import contextmanager
@@ -20,6 +33,8 @@ if __package__:  # inside orientlab; in a grading kernel the coerce source is lo
 
 #: Seconds one call of a student's function may take.
 CALL_TIME_LIMIT = 2.0
+#: Seconds all the calls of one answer (or reading one sympy answer) may take together.
+ANSWER_TIME_LIMIT = 2.4
 
 
 class CallTimeout(BaseException):
@@ -51,27 +66,97 @@ def exception_text(exc: BaseException) -> str:
     name = type(exc).__name__
     try:
         text = str(exc)
-    except Exception:  # noqa: BLE001 - a hostile __str__
+    except BaseException:  # noqa: BLE001 - a hostile __str__
         text = ""
     frames = traceback.extract_tb(exc.__traceback__)
     where = f" (line {frames[-1].lineno})" if frames else ""
     return f"{name}: {text[:200]}{where}" if text else f"{name}{where}"
 
 
-def run_probes(func, probe_args, seconds=CALL_TIME_LIMIT) -> list:
-    """Call ``func`` on each argument tuple; return plain data, one record per call.
+# --- the isolated runner ----------------------------------------------------------------
 
-    Records: ``{"ok": nested floats}``, ``{"not_attempted": True}`` (the function
-    returned ``...``), ``{"error": "ExcType: message"}`` or ``{"invalid": message}``
-    (the result could not be read as numbers).  Arguments are fresh float arrays, so a
-    function that modifies its inputs changes nothing else.  After one timeout the
-    remaining calls are skipped.
+def _child(gen, write_fd):
+    """In the forked child: write each value ``gen()`` yields as one JSON line, then exit."""
+    code = 0
+    try:
+        sys.stdout = sys.stderr = io.StringIO()      # the kernel's streams belong to the parent
+        sys.stdin = io.StringIO()
+        with os.fdopen(write_fd, "w", buffering=1) as out:
+            for value in gen():
+                out.write(json.dumps(value, allow_nan=True) + "\n")
+                out.flush()
+    except BaseException:  # noqa: BLE001 - whatever happens, the child must not return
+        code = 3
+    finally:
+        os._exit(code)
+
+
+def run_isolated(gen, seconds: float) -> tuple[list, str]:
+    """Run the generator function ``gen`` in a forked child; collect what it yields in time.
+
+    Returns ``(values, end)``: the JSON-able values yielded before the end, and ``end`` one of
+    ``"done"``, ``"timeout"`` (killed at the deadline) or ``"died"`` (the child ended without
+    finishing: ``os._exit``, a signal, memory).  Without ``fork`` the generator runs here.
     """
-    out = []
-    for args in probe_args:
-        if out and str(out[-1].get("error", "")).startswith(("timeout", "skipped")):
-            out.append({"error": "skipped after a timeout"})
+    if not hasattr(os, "fork"):
+        values = []
+        try:
+            with time_limit(seconds):
+                values.extend(gen())
+        except CallTimeout:
+            return values, "timeout"
+        return values, "done"
+    read_fd, write_fd = os.pipe()
+    pid = os.fork()
+    if pid == 0:                                      # pragma: no cover - the child
+        os.close(read_fd)
+        _child(gen, write_fd)
+    os.close(write_fd)
+    deadline = time.monotonic() + seconds
+    chunks, end = [], None
+    try:
+        while True:
+            left = deadline - time.monotonic()
+            if left <= 0:
+                end = "timeout"
+                break
+            ready, _, _ = select.select([read_fd], [], [], left)
+            if not ready:
+                continue
+            data = os.read(read_fd, 1 << 16)
+            if not data:
+                break
+            chunks.append(data)
+            if sum(map(len, chunks)) > 16_000_000:
+                end = "died"
+                break
+    finally:
+        os.close(read_fd)
+        if end is not None:
+            try:
+                os.kill(pid, signal.SIGKILL)
+            except ProcessLookupError:
+                pass
+        _, status = os.waitpid(pid, 0)
+    if end is None:
+        end = "done" if os.WIFEXITED(status) and os.WEXITSTATUS(status) == 0 else "died"
+    values = []
+    for line in b"".join(chunks).decode("utf-8", "replace").split("\n"):
+        if not line:
             continue
+        try:
+            values.append(json.loads(line))
+        except ValueError:
+            end = "died"           # a line cut short by the kill
+            break
+    return values, end
+
+
+# --- calling function answers -------------------------------------------------------------
+
+def _call_records(func, probe_args, seconds):
+    """Yield one record per probe (see :func:`run_probes`)."""
+    for args in probe_args:
         fresh = tuple(np.array(a, dtype=float) if isinstance(a, (np.ndarray, list)) else a
                       for a in args)
         try:
@@ -79,43 +164,91 @@ def run_probes(func, probe_args, seconds=CALL_TIME_LIMIT) -> list:
                 warnings.simplefilter("ignore")
                 value = func(*fresh)
         except CallTimeout as exc:
-            out.append({"error": f"timeout: {exc}"})
-            continue
+            yield {"error": f"timeout: {exc}"}
+            return
         except RecursionError:
-            out.append({"error": "RecursionError: maximum recursion depth exceeded"})
+            yield {"error": "RecursionError: maximum recursion depth exceeded"}
             continue
-        except KeyboardInterrupt:
-            raise
         except BaseException as exc:  # noqa: BLE001 - a student's function may raise anything
-            out.append({"error": exception_text(exc)})
+            yield {"error": exception_text(exc)}
             continue
         if value is Ellipsis:
-            out.append({"not_attempted": True})
+            yield {"not_attempted": True}
             continue
         try:
-            out.append({"ok": to_nested(value)})
+            yield {"ok": to_nested(value)}
         except AnswerError as exc:
-            out.append({"invalid": str(exc)})
-        except Exception as exc:  # noqa: BLE001 - reading a hostile object
-            out.append({"invalid": f"could not read the result ({type(exc).__name__})"})
-    return out
+            yield {"invalid": str(exc)[:300]}
+        except BaseException as exc:  # noqa: BLE001 - reading a hostile object
+            yield {"invalid": f"could not read the result ({type(exc).__name__})"}
 
 
-def read_answer(value, kind: str, probe_args, seconds=CALL_TIME_LIMIT) -> dict:
-    """One answer as plain data: what the grader's kernel sends back for an exercise."""
+def run_probes(func, probe_args, seconds=CALL_TIME_LIMIT, total=ANSWER_TIME_LIMIT) -> list:
+    """Call ``func`` on each argument tuple in an isolated child; one plain-data record per call.
+
+    Records: ``{"ok": nested floats}``, ``{"not_attempted": True}`` (the function
+    returned ``...``), ``{"error": "ExcType: message"}`` or ``{"invalid": message}``
+    (the result could not be read as numbers).  Arguments are fresh float arrays, so a
+    function that modifies its inputs changes nothing else.  After a timeout (one call past
+    ``seconds``, or all calls past ``total``) the remaining calls are skipped; a child that
+    died is reported on the call it died in.
+    """
+    probe_args = list(probe_args)
+    records, end = run_isolated(lambda: _call_records(func, probe_args, seconds),
+                                max(float(total), float(seconds)) + 0.3)
+    records = [r for r in records if type(r) is dict][:len(probe_args)]
+    if len(records) < len(probe_args):
+        if end == "timeout" or (records and str(records[-1].get("error", "")).startswith("timeout")):
+            first = {"error": f"timeout: all calls together took longer than {total:g} s"}
+        else:
+            first = {"error": "died: your function ended the process (os._exit, a signal or "
+                              "running out of memory)"}
+        if not (records and str(records[-1].get("error", "")).startswith("timeout")):
+            records.append(first)
+        while len(records) < len(probe_args):
+            records.append({"error": "skipped after a timeout"})
+    return records
+
+
+def _read_value(value, kind):
+    if kind == "sympy":
+        yield {"tree": answer_tree(value), "from_list": type(value) in (list, tuple)}
+    else:
+        yield {"records": [{"ok": to_nested(value)}]}
+
+
+def _read_guarded(value, kind):
+    try:
+        yield from _read_value(value, kind)
+    except AnswerError as exc:
+        yield {"invalid": str(exc)[:300]}
+    except BaseException as exc:  # noqa: BLE001 - a hostile object
+        yield {"invalid": f"could not read the answer ({type(exc).__name__})"}
+
+
+def read_answer(value, kind: str, probe_args, seconds=CALL_TIME_LIMIT, total=ANSWER_TIME_LIMIT) -> dict:
+    """One answer as plain data: the same in ``check()`` and in the grader's kernel.
+
+    ``{"not_attempted": True}``, ``{"invalid": why}``, ``{"tree": ..., "from_list": bool}`` for a
+    sympy answer, or ``{"records": [...]}`` for a value or a function answer.
+    """
     if value is Ellipsis:
         return {"not_attempted": True}
-    try:
-        if kind == "sympy":
-            return {"tree": answer_tree(value)}
-        if kind == "value":
-            return {"records": [{"ok": to_nested(value)}]}
-        if not callable(value):
-            return {"invalid": f"not a function: a {type(value).__name__}"}
-        return {"records": run_probes(value, probe_args, seconds)}
-    except AnswerError as exc:
-        return {"invalid": str(exc)[:300]}
-    except KeyboardInterrupt:
-        raise
-    except BaseException as exc:  # noqa: BLE001
-        return {"invalid": f"could not read the answer ({type(exc).__name__})"}
+    if kind == "function":
+        try:
+            is_callable = callable(value)
+        except BaseException:  # noqa: BLE001
+            is_callable = False
+        if not is_callable:
+            try:
+                name = type(value).__name__
+            except BaseException:  # noqa: BLE001
+                name = "object"
+            return {"invalid": f"a {str(name)[:40]} cannot be called"}
+        return {"records": run_probes(value, probe_args, seconds, total)}
+    got, end = run_isolated(lambda: _read_guarded(value, kind), total)
+    if got and type(got[0]) is dict:
+        return got[0]
+    if end == "timeout":
+        return {"invalid": f"reading the answer took longer than {total:g} s"}
+    return {"invalid": "reading the answer ended the process"}

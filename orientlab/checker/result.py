@@ -64,10 +64,10 @@ class Result:
         body = "".join(f"<p style='margin:0.3em 0'>{html.escape(line)}</p>"
                        for line in (self.message, *self.notes) if line)
         return (
-            f"<div style='background:{bg};border-left:4px solid {fg};padding:0.5em 0.8em;"
-            f"margin:0.3em 0;font-family:sans-serif'>"
+            f"<div class='orientlab-result' role='status' style='background:{bg};color:#1a1a1a;"
+            f"border-left:4px solid {fg};padding:0.5em 0.8em;margin:0.3em 0;font-family:sans-serif'>"
             f"<b style='color:{fg}'>{head}</b> "
-            f"<span style='color:#666'>{html.escape(self.exercise_id)} &middot; "
+            f"<span style='color:#444'>{html.escape(self.exercise_id)} &middot; "
             f"{self.score:g}/{self.max_score:g} points</span>{body}</div>"
         )
 
@@ -82,3 +82,26 @@ class Result:
             "diagnosis": self.diagnosis,
             "notes": list(self.notes),
         }
+
+
+def hint_for(ex, attempt: int, diag=None) -> str:
+    """The hint shown from the second wrong attempt on: the diagnosed mistake's own hint, else
+    the exercise's hints in turn."""
+    if attempt < 2:
+        return ""
+    if diag is not None and diag.hint:
+        return "Hint: " + diag.hint
+    if not ex.hints:
+        return ""
+    return "Hint: " + ex.hints[min(attempt - 2, len(ex.hints) - 1)]
+
+
+def result(ex, status, message, diagnosis=None, notes=(), attempt=0, diag=None) -> Result:
+    """A Result for exercise ``ex``: full points when correct, the hint appended when incorrect."""
+    score = float(ex.points) if status == "correct" else 0.0
+    notes = tuple(notes)
+    if status == "incorrect":
+        hint = hint_for(ex, attempt, diag)
+        if hint:
+            notes = notes + (hint,)
+    return Result(ex.id, status, score, float(ex.points), message, diagnosis, notes)

@@ -21,13 +21,14 @@ from pathlib import Path
 
 import nbformat
 
-from ..checker.core import judge_outputs, judge_tree
+from ..checker.core import judge
 from ..checker.exercises import REGISTRY
-from ..checker.probes import time_limit
+from ..checker.probes import CallTimeout, time_limit
 from ..checker.result import Result
 from . import gradebook
 from .kernel import notebook_exercises, run_notebook
 from .release import write_atomic
+from .secret import DEFAULT_SECRET, SecretError, load_or_create
 
 DEFAULTS = {
     "db": "gradebook.sqlite",
@@ -39,6 +40,7 @@ DEFAULTS = {
     "timeout": 600.0,
     "memory": 2048,
     "force": False,
+    "secret": DEFAULT_SECRET,
 }
 
 #: Seconds the grader spends judging one exercise (sympy proofs of hostile expressions).
@@ -62,8 +64,13 @@ def _zero(ex, status: str, message: str) -> dict:
     return Result(ex.id, status, 0.0, float(ex.points), message).to_dict()
 
 
-def judge_payload(exercises, payload: dict | None, reason: str) -> list[dict]:
-    """Results (as dicts) of a notebook's exercises from the kernel's payload."""
+def judge_payload(exercises, payload: dict | None, reason: str, secret: bytes | None = None) -> list[dict]:
+    """Results (as dicts) of a notebook's exercises from the kernel's payload.
+
+    The same :func:`orientlab.checker.core.judge` as a notebook's ``check()``, on the public and
+    the hidden inputs.  Whatever the payload holds, each exercise costs at most
+    ``JUDGE_SECONDS`` and only itself.
+    """
     out = []
     for ex in exercises:
         item = payload.get(ex.id) if isinstance(payload, dict) else None
@@ -73,20 +80,8 @@ def judge_payload(exercises, payload: dict | None, reason: str) -> list[dict]:
             continue
         try:
             with time_limit(JUDGE_SECONDS):
-                if item.get("missing"):
-                    result = _zero(ex, "not-attempted", f"`{ex.variable}` is not defined in the notebook.")
-                elif item.get("not_attempted"):
-                    result = _zero(ex, "not-attempted", "Not attempted (the answer is still `...`).")
-                elif "invalid" in item:
-                    why = str(item["invalid"])[:300]
-                    result = _zero(ex, "invalid", f"The answer could not be read: {why}")
-                elif ex.kind == "sympy" and "tree" in item:
-                    result = judge_tree(ex, item["tree"]).to_dict()
-                elif ex.kind in ("function", "value") and type(item.get("records")) is list:
-                    result = judge_outputs(ex, item["records"]).to_dict()
-                else:
-                    result = _zero(ex, "invalid", "The answer could not be read.")
-        except Exception as exc:  # noqa: BLE001 - a hostile payload costs only this exercise
+                result = judge(ex, item, probes=ex.all_probes(secret), secret=secret).to_dict()
+        except (Exception, CallTimeout) as exc:  # noqa: BLE001 - costs only this exercise
             result = _zero(ex, "invalid", f"The answer could not be judged ({type(exc).__name__}).")
         out.append(result)
     return out
@@ -111,13 +106,14 @@ def grade_notebook(student: str, notebook: str, path: str | None, sha256: str | 
                             for ex in exercises]}
     try:
         report = run_notebook(p, exercises, cell_timeout=options["cell_timeout"],
-                              timeout=options["timeout"], memory_mb=options["memory"])
+                              timeout=options["timeout"], memory_mb=options["memory"],
+                              secret=options.get("secret"))
     except Exception as exc:  # noqa: BLE001 - the grader must go on
         return {**base, "status": "error", "reason": f"could not run ({type(exc).__name__}: {exc})"[:300],
                 "results": [_zero(ex, "invalid", "Not graded: the notebook could not be run.")
                             for ex in exercises]}
     reason = "; ".join(dict.fromkeys(report.reasons))
-    results = judge_payload(exercises, report.payload, reason)
+    results = judge_payload(exercises, report.payload, reason, options.get("secret"))
     status = "graded" if not report.reasons else "partial"
     return {**base, "status": status, "reason": reason, "results": results,
             "seconds": round(report.seconds, 2)}
@@ -240,7 +236,8 @@ def _check_writable(path: Path, what: str) -> None:
 def main(*, submissions, db=DEFAULTS["db"], csv=DEFAULTS["csv"], feedback=DEFAULTS["feedback"],
          gradescope=DEFAULTS["gradescope"], jobs=DEFAULTS["jobs"],
          cell_timeout=DEFAULTS["cell_timeout"], timeout=DEFAULTS["timeout"],
-         memory=DEFAULTS["memory"], force=DEFAULTS["force"], progress_stream=None) -> dict:
+         memory=DEFAULTS["memory"], force=DEFAULTS["force"], secret=DEFAULTS["secret"],
+         progress_stream=None) -> dict:
     """Grade a folder of submissions; returns a summary dict.  Raises GradingError."""
     sub = Path(submissions)
     if not sub.is_dir():
@@ -262,7 +259,15 @@ def main(*, submissions, db=DEFAULTS["db"], csv=DEFAULTS["csv"], feedback=DEFAUL
         conn = gradebook.connect(db)
     except Exception as exc:  # noqa: BLE001 - e.g. a file that is not a database
         raise GradingError(f"cannot open the gradebook {db}: {exc}") from None
-    options = {"cell_timeout": float(cell_timeout), "timeout": float(timeout), "memory": int(memory or 0)}
+    try:
+        key, created = load_or_create(secret)
+    except (SecretError, OSError) as exc:
+        raise GradingError(str(exc)) from None
+    if created:
+        print(f"orientlab grade: made a new course secret in {secret} (the seed of the hidden "
+              "grading inputs): keep it, never publish it", file=sys.stderr)
+    options = {"cell_timeout": float(cell_timeout), "timeout": float(timeout), "memory": int(memory or 0),
+               "secret": key}
     tasks, skipped = [], 0
     for student, notebook, path in collect(sub):
         digest = _sha256(Path(path)) if path else None

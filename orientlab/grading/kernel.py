@@ -52,7 +52,7 @@ def extract(user_ns, item, nonce):
         data = {"missing": True}
     else:
         data = read_answer(user_ns[item["variable"]], item["kind"], item.get("probes", []),
-                           item["seconds"])
+                           item["seconds"], item["total"])
     builtins.print(nonce + json.dumps(data, allow_nan=True) + nonce)
 '''
 
@@ -68,13 +68,16 @@ def _probe_json(a):
     return float(a) if isinstance(a, (int, float, np.floating)) else a
 
 
-def extraction_spec(exercises: list[Exercise], call_seconds: float) -> list[dict]:
-    """What the extraction cells ask for: variables, kinds and (for functions) the inputs."""
+def extraction_spec(exercises: list[Exercise], call_seconds: float,
+                    secret: bytes | None = None) -> list[dict]:
+    """What the extraction cells ask for: variables, kinds and (for functions) the inputs,
+    the hidden ones from ``secret`` included."""
     spec = []
     for ex in exercises:
-        item = {"id": ex.id, "variable": ex.variable, "kind": ex.kind, "seconds": call_seconds}
+        item = {"id": ex.id, "variable": ex.variable, "kind": ex.kind, "seconds": call_seconds,
+                "total": _probes.ANSWER_TIME_LIMIT}
         if ex.kind == "function":
-            item["probes"] = [[_probe_json(a) for a in p.args] for p in ex.probes()]
+            item["probes"] = [[_probe_json(a) for a in p.args] for p in ex.all_probes(secret)]
         spec.append(item)
     return spec
 
@@ -197,7 +200,7 @@ def _session(nb, cells: list[int], pending: list[dict], workdir: Path, *, cell_t
             for item in pending:
                 nonce = "@@" + secrets.token_hex(16) + "@@"
                 cell = nbformat.v4.new_code_cell(extraction_code(item, nonce))
-                budget = 10 + item["seconds"] * max(1, len(item.get("probes", [])))
+                budget = 10 + item["total"] + item["seconds"]
                 if not _execute_extra(client, nb, cell, budget):
                     out.failed_item = item["id"]
                     out.reason = f"reading `{item['variable']}` back did not finish"
@@ -239,7 +242,7 @@ def _parse(outputs, nonce) -> dict | None:
 
 
 def run_notebook(path: Path, exercises: list[Exercise], *, cell_timeout: float, timeout: float,
-                 memory_mb: int, call_seconds: float = 2.0) -> RunReport:
+                 memory_mb: int, call_seconds: float = 2.0, secret: bytes | None = None) -> RunReport:
     """Execute a submitted notebook in a scratch copy of its folder and read back its answers.
 
     When the kernel dies, a cell times out or the notebook runs out of time, the notebook is
@@ -254,7 +257,7 @@ def run_notebook(path: Path, exercises: list[Exercise], *, cell_timeout: float, 
     for c in nb.cells:
         if c.cell_type == "code":
             c.outputs, c.execution_count = [], None
-    pending = extraction_spec(exercises, call_seconds)
+    pending = extraction_spec(exercises, call_seconds, secret)
     payload: dict = {}
     failures: dict[int, int] = {}
     scratch = Path(tempfile.mkdtemp(prefix="orientlab-grade-"))

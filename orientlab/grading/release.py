@@ -106,6 +106,43 @@ def _significant(line: str) -> str | None:
     return text
 
 
+def _displayed_answers(source: str, calls: set[str]) -> list[str]:
+    """What the cell's last expression displays that builds an answer (``S.rot_x()``, or a name
+    bound to it in the cell); ``reveal(...)`` is the way to display it."""
+    try:
+        tree = ast.parse(source)
+    except SyntaxError:
+        return []
+    if not tree.body or not isinstance(tree.body[-1], ast.Expr):
+        return []
+    bound = {t.id for node in tree.body if isinstance(node, ast.Assign)
+             and isinstance(node.value, ast.Call) and ast.unparse(node.value.func) in calls
+             for t in node.targets if isinstance(t, ast.Name)}
+    shown = tree.body[-1].value
+    items = shown.elts if isinstance(shown, ast.Tuple) else [shown]
+    return [ast.unparse(e) for e in items
+            if (isinstance(e, ast.Call) and ast.unparse(e.func) in calls)
+            or (isinstance(e, ast.Name) and e.id in bound)]
+
+
+def check_displayed_answers(nb, name: str) -> None:
+    """Refuse a release whose cells display an exercise's answer after that exercise."""
+    pending: set[str] = set()
+    by_check = {f'check("{ex.id}", {ex.variable})': ex for ex in REGISTRY.values()}
+    for index, cell in enumerate(nb.cells):
+        if cell.cell_type != "code":
+            continue
+        ex = by_check.get(cell.source.strip())
+        if ex is not None:
+            pending |= set(ex.reference_calls)
+            continue
+        shown = _displayed_answers(cell.source, pending)
+        if shown:
+            raise ReleaseError(f"{name}, cell {index}: displays an exercise's answer "
+                               f"({', '.join(shown)}) in the practice copy; wrap it in "
+                               "reveal(exercise_id, answer, ...) so it shows only once solved")
+
+
 def release_notebook(nb, answer_names: set[str], name: str):
     """The release version of one notebook (a new NotebookNode)."""
     out = nbformat.v4.new_notebook(metadata={k: v for k, v in nb.metadata.items()
@@ -129,6 +166,7 @@ def release_notebook(nb, answer_names: set[str], name: str):
     for where, line in solutions:
         if line in text:
             raise ReleaseError(f"{where}: solution text would survive in the release: {line!r}")
+    check_displayed_answers(out, name)
     for index, cell in enumerate(out.cells):
         for marker in (BEGIN_SOLUTION, END_SOLUTION, BEGIN_HIDDEN, END_HIDDEN):
             if marker in cell.source:
@@ -136,13 +174,22 @@ def release_notebook(nb, answer_names: set[str], name: str):
     return out
 
 
-def write_atomic(path: Path, text: str) -> None:
-    """Write ``text`` to ``path`` through a temporary file and a rename."""
+def write_atomic(path: Path, text: str, mode: int | None = None) -> None:
+    """Write ``text`` to ``path`` through a temporary file and a rename.
+
+    The file gets ``mode``, by default what a new file gets under the current umask (0644 for
+    the usual 022), not mkstemp's private 0600: a release is meant to be read by others.
+    """
     path.parent.mkdir(parents=True, exist_ok=True)
+    if mode is None:
+        umask = os.umask(0)
+        os.umask(umask)
+        mode = 0o666 & ~umask
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
         with os.fdopen(fd, "w", encoding="utf-8") as f:
             f.write(text)
+        os.chmod(tmp, mode)
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)

@@ -1,0 +1,154 @@
+"""Notebook 05 (axis-angle): Rodrigues' formula and its inverse, robust at 0 and at pi."""
+
+from __future__ import annotations
+
+import numpy as np
+
+import orientlab as ol
+
+from .base import (
+    Diagnosis,
+    Exercise,
+    Probe,
+    axes,
+    degrees_input,
+    degrees_output,
+    draw_angle,
+    draw_axis,
+    draw_rotation,
+    rotations,
+    tagged,
+)
+
+
+def axis_angle_probes(name):
+    """Inputs (axis, angle) for the functions that take an axis and an angle."""
+    ax = axes(name, (1.0, 2.5, 0.4, 1.0, 3.0, 1.0, 1.0, 0.7))
+    return [Probe("an axis (not unit length) and an angle", (ax[1], 0.9), tagged("non-unit")),
+            Probe("a unit axis and an angle", (ax[0], 2.1)),
+            Probe("a unit axis and a small angle", (ax[3], 0.05)),
+            Probe("a unit axis and an angle of 1e-8", (ax[6], 1e-8), tagged("small")),
+            Probe("a short axis and a negative angle", (ax[2], -1.3), tagged("non-unit", "negative")),
+            Probe("angle pi", (ax[4], np.pi), tagged("pi", "non-unit")),
+            Probe("angle 0", (ax[5], 0.0), tagged("identity")),
+            Probe("the z axis and 90 degrees", (np.array([0.0, 0.0, 1.0]), np.pi / 2), tagged("exact")),
+            Probe("an angle beyond pi (4 rad)", (ax[7], 4.0), tagged("beyond pi", "non-unit")),
+            Probe("an angle beyond -2 pi (-7.5 rad)", (ax[0], -7.5), tagged("beyond pi", "negative"))]
+
+
+def draw_axis_angle(rng):
+    return (draw_axis(rng), draw_angle(rng))
+
+
+def _probes_axis_angle_of():
+    probes = [Probe("a random rotation", (R,)) for R in rotations("axis-angle-of", 4)]
+    ax = axes("axis-angle-of-pi", (1.0, 1.0, 1.0))
+    probes += [Probe("the identity", (np.eye(3),), tagged("identity", "exact")),
+               Probe("angle pi", (ol.matrix_from_axis_angle(ax[0], np.pi),), tagged("pi")),
+               Probe("angle pi about x, exactly", (np.diag([1.0, -1.0, -1.0]),), tagged("pi", "exact")),
+               Probe("angle pi - 1e-9", (ol.matrix_from_axis_angle(ax[1], np.pi - 1e-9),), tagged("pi")),
+               Probe("angle pi - 1e-5", (ol.matrix_from_axis_angle(ax[2], np.pi - 1e-5),), tagged("pi")),
+               Probe("a small angle", (ol.matrix_from_axis_angle(ax[1], 1e-3),), tagged("small")),
+               Probe("an angle of 1e-9", (ol.matrix_from_axis_angle(ax[2], 1e-9),), tagged("small")),
+               Probe("a rotation about z", (ol.rot_z(2.0),))]
+    return probes
+
+
+def _draw_axis_angle_of(rng):
+    u = rng.random()
+    if u < 0.5:
+        return (draw_rotation(rng),)
+    angle = np.pi - 10.0 ** rng.uniform(-12, -2) if u < 0.75 else 10.0 ** rng.uniform(-10, -2)
+    return (ol.matrix_from_axis_angle(draw_axis(rng), angle),)
+
+
+def _nan_at(tag):
+    def test(outputs, probes, wrong):
+        return any(not np.isfinite(o).all() and tag in p.tags for o, p in zip(outputs, probes, strict=True))
+    return test
+
+
+def _wrong_at(tag):
+    def test(outputs, probes, wrong):
+        return any(w and tag in p.tags for w, p in zip(wrong, probes, strict=True))
+    return test
+
+
+def _rodrigues_raw_axis(axis, angle):
+    v = np.asarray(axis, float)
+    c, s = np.cos(angle), np.sin(angle)
+    return c * np.eye(3) + (1 - c) * np.outer(v, v) + s * ol.hat(v)
+
+
+def _normalise_axis(o, *args):
+    n = np.linalg.norm(o[:3])
+    return np.r_[o[:3] / n, o[3]] if n > 0 else o
+
+
+def _transpose_axis_angle(o, *args):
+    return np.r_[o[:3], -o[3]]
+
+
+EXERCISES = [
+    Exercise(
+        id="axis_angle.rodrigues", notebook="05-axis-angle", variable="rodrigues", points=2,
+        kind="function",
+        expects="a function rodrigues(axis, angle) returning the 3x3 rotation matrix",
+        reference=ol.matrix_from_axis_angle, output="matrix",
+        probes=lambda: axis_angle_probes("rodrigues"), draw=draw_axis_angle,
+        section="Rodrigues' formula",
+        diagnoses=(
+            Diagnosis("unnormalised axis",
+                      "Right for a unit axis, wrong for a longer or shorter one: normalise the axis "
+                      "first (v = axis / |axis|).", variant=_rodrigues_raw_axis,
+                      hint="v = axis / np.linalg.norm(axis)"),
+            Diagnosis("transpose",
+                      "This is the transpose: the rotation by -angle. Check the sign of the "
+                      "sin(φ) v^ term and your hat matrix.", repair=lambda o, *a: o.T,
+                      hint="v^ x = v × x: the hat matrix of e_z sends e_x to e_y."),
+            degrees_input(ol.matrix_from_axis_angle),
+            Diagnosis("half angle",
+                      "You rotated by half the angle: φ / 2 belongs in the quaternion, not in "
+                      "Rodrigues' formula.", variant=lambda a, t: ol.matrix_from_axis_angle(a, t / 2),
+                      hint="cos(φ) and sin(φ), with the full angle."),
+        ),
+        hints=("R = cos(φ) 1 + (1 - cos(φ)) v v^T + sin(φ) v^, with v a unit vector.",),
+    ),
+    Exercise(
+        id="axis_angle.from_matrix", notebook="05-axis-angle", variable="axis_angle_of", points=2,
+        kind="function",
+        expects="a function axis_angle_of(R) returning (axis, angle): a unit axis and the angle",
+        reference=ol.axis_angle_from_matrix, output="axis-angle", probes=_probes_axis_angle_of,
+        draw=_draw_axis_angle_of, section="Back from the matrix",
+        diagnoses=(
+            Diagnosis("nan at identity",
+                      "Your function returns NaN (or inf) for the identity (angle 0): there "
+                      "R - R^T = 0 and sin(φ) = 0. Any unit axis with angle 0 is right: return "
+                      "one (e.g. [1, 0, 0]) when the angle is 0.",
+                      test=_nan_at("identity"), where=tagged("identity"),
+                      hint="Test for φ == 0 (or a tiny sin φ) before dividing by it."),
+            Diagnosis("nan at pi",
+                      "Your function returns NaN (or inf) at angle π: there R - R^T = 0, so "
+                      "dividing by sin(φ) fails. At φ = π, R + 1 = 2 v v^T: its largest "
+                      "column is along the axis.", test=_nan_at("pi"), where=tagged("pi"),
+                      hint="At φ = π, R = 2 v v^T - 1: the largest column of R + 1 points along v."),
+            Diagnosis("wrong at pi",
+                      "Right for ordinary rotations, wrong at (or very near) angle π: there "
+                      "R - R^T is almost 0, so (R - R^T) / (2 sin φ) is rounding noise. Use the "
+                      "symmetric part there: R + R^T - 2 cos(φ) 1 = 2 (1 - cos φ) v v^T.",
+                      test=_wrong_at("pi"), where=tagged("pi"),
+                      hint="At φ = π, R = 2 v v^T - 1: the largest column of R + 1 points along v."),
+            Diagnosis("unnormalised axis",
+                      "Your axis is not a unit vector (sin(φ) v or 2 sin(φ) v, say): divide it by "
+                      "its length.", repair=_normalise_axis,
+                      hint="axis / np.linalg.norm(axis)"),
+            degrees_output("Your angle is in degrees; the workbook works in radians.", which=3),
+            Diagnosis("transpose",
+                      "This is the axis-angle of R^T, the inverse rotation: check the sign of "
+                      "your (R - R^T) term.", repair=_transpose_axis_angle,
+                      hint="R - R^T = 2 sin(φ) v^: its (3, 2) entry is 2 sin(φ) v1."),
+        ),
+        hints=("tr R = 1 + 2 cos(φ) and R - R^T = 2 sin(φ) v^.",
+               "At φ = π, R = 2 v v^T - 1: the largest column of R + 1 points along v."),
+    ),
+]

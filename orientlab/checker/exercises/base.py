@@ -1,0 +1,189 @@
+"""The parts every exercise is made of, and factories for the mistakes that recur.
+
+An :class:`Exercise` names its notebook, the answer variable the notebook assigns, its points
+and answer kind, the reference, the public inputs a function answer is called on (random and
+edge cases, fixed by a seed so the student's check and the grader agree), a ``draw`` of one
+random input (the grader draws hidden inputs with it from the course secret), the
+misconceptions it recognises and its hints.
+
+A :class:`Diagnosis` recognises a misconception in one of three ways:
+
+* ``repair``: undo the mistake on the student's output (transpose it, degrees to radians,
+  reorder a scalar-last quaternion, normalise an axis); if every repaired output is right, that
+  was the mistake.  Repairs are judged with the same rotation-aware equivalence as answers, so
+  they name a mistake at edge inputs too (at gimbal lock any valid roll/yaw pair is accepted);
+* ``variant``: the output a student with that misconception would give (reversed order, half
+  angle, ...), compared with the student's output rotation-aware;
+* ``test``: a predicate on the outputs (NaN at gimbal lock, det = -1, ...); with ``where``
+  (probe tags) it explains only the wrong outputs at those probes, so two such mistakes (NaN at
+  the identity *and* wrong at pi) are named together.
+
+Probes carry ``tags`` ("exact lock", "near lock", "pi", "identity", "non-unit") that tests and
+diagnoses read instead of matching label text.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import hmac
+import zlib
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+import orientlab as ol
+
+#: How many hidden inputs the grader adds to each function exercise.
+HIDDEN_PROBES = 6
+
+
+@dataclass(frozen=True)
+class Probe:
+    """One input a function answer is called on, with a label a student may read."""
+
+    label: str
+    args: tuple
+    tags: frozenset = frozenset()
+
+
+@dataclass(frozen=True)
+class Diagnosis:
+    """A misconception and what to tell the student about it (see the module docstring)."""
+
+    key: str
+    message: str
+    variant: Callable | None = None
+    repair: Callable | None = None     # (output, *probe.args) -> the output without the mistake
+    test: Callable | None = None       # (outputs, probes, wrong) -> bool
+    raw: bool = False                  # variant compared with a result of the wrong shape
+    where: frozenset = frozenset()     # test: the probe tags whose wrong outputs it explains
+    hint: str = ""
+
+
+@dataclass(frozen=True)
+class Exercise:
+    id: str
+    notebook: str
+    variable: str
+    points: float
+    kind: str                    # "sympy", "function" or "value" (a numeric answer)
+    expects: str                 # what the answer must be, in words
+    reference: Callable          # sympy: () -> Matrix; function: (*args) -> output
+    output: str = "matrix"       # see checker.kinds.OUTPUTS
+    symbols: tuple = ()          # sympy exercises: the symbol names allowed
+    unit_quaternion: bool = False
+    probes: Callable | None = None      # () -> the public probes
+    draw: Callable | None = None        # (rng) -> args of one random input (hidden inputs)
+    diagnoses: tuple = ()
+    hints: tuple = ()
+    notes_if_negated: str = ""
+    accept: Callable | None = None   # value exercises: any answer with accept(output) is correct
+    depends_on: tuple = ()           # answer variables of other exercises this one calls
+    section: str = ""                # the notebook section that teaches it
+    reference_calls: tuple = ()      # calls that build the answer (a release may not display them)
+
+    def summary(self) -> dict:
+        """The public description: id, notebook, variable, points, kind (sympy, function or
+        value), what it returns (sympy, matrix, vector, quaternion, rpy, axis-angle) and what it
+        expects, in words."""
+        return {"id": self.id, "notebook": self.notebook, "variable": self.variable,
+                "points": self.points, "kind": self.kind,
+                "returns": "sympy" if self.kind == "sympy" else self.output,
+                "expects": self.expects}
+
+    def all_probes(self, secret: bytes | None = None) -> list[Probe]:
+        """The public probes, plus hidden ones drawn from ``secret`` when grading."""
+        probes = list(self.probes()) if self.probes else []
+        if secret and self.draw is not None:
+            rng = secret_rng(secret, self.id)
+            probes += [Probe("a hidden grading input", tuple(self.draw(rng)), frozenset({"hidden"}))
+                       for _ in range(HIDDEN_PROBES)]
+        return probes
+
+
+def secret_rng(secret: bytes, name: str) -> np.random.Generator:
+    """A generator that only the holder of ``secret`` can predict."""
+    digest = hmac.new(secret, name.encode(), hashlib.sha256).digest()
+    return np.random.default_rng(int.from_bytes(digest[:16], "little"))
+
+
+def public_rng(name):
+    """A generator seeded by the name, so the student's check and the grader see the same inputs."""
+    return np.random.default_rng(zlib.crc32(name.encode()))
+
+
+def rotations(name, n=6):
+    rng = public_rng(name)
+    return [ol.random_rotations(rng=rng) for _ in range(n)]
+
+
+def unit_quats(name, n):
+    rng = public_rng(name)
+    return [ol.quat_normalize(rng.standard_normal(4)) for _ in range(n)]
+
+
+def axes(name, lengths):
+    """Random axes of the given lengths."""
+    rng = public_rng(name)
+    v = rng.standard_normal((len(lengths), 3))
+    return list(v / np.linalg.norm(v, axis=1, keepdims=True) * np.array(lengths)[:, None])
+
+
+def draw_rotation(rng):
+    return ol.random_rotations(rng=rng)
+
+
+def draw_angle(rng):
+    """An angle anywhere in [-3 pi, 3 pi], often small."""
+    if rng.random() < 0.3:
+        return float(rng.choice([-1, 1]) * 10.0 ** rng.uniform(-8, -1))
+    return float(rng.uniform(-3 * np.pi, 3 * np.pi))
+
+
+def draw_axis(rng):
+    v = rng.standard_normal(3)
+    return v / np.linalg.norm(v) * rng.choice([1.0, rng.uniform(0.2, 4.0)])
+
+
+def tagged(*tags) -> frozenset:
+    return frozenset(tags)
+
+
+# --- factories for the recurring mistakes ----------------------------------------------------
+
+def transposed_output(message, hint=""):
+    """The student's matrix is the transpose of the answer (R_ba for R_ab)."""
+    return Diagnosis("transpose", message, repair=lambda o, *a: o.T, hint=hint)
+
+
+def degrees_output(message="Your angles are in degrees; the workbook works in radians.",
+                   which=slice(None), hint=""):
+    """The student's angles (``which`` entries of the output) are in degrees."""
+    def repair(o, *args):
+        o = o.copy()
+        o[which] = np.deg2rad(o[which])
+        return o
+    return Diagnosis("degrees", message, repair=repair,
+                     hint=hint or "np.arctan2 and friends return radians; do not convert.")
+
+
+def degrees_input(reference, message="Your function treats the angle as degrees; angles are in "
+                  "radians.", hint="np.sin and np.cos take radians: no np.radians / np.deg2rad."):
+    """The student's function converts its (radian) angle input as if it were degrees."""
+    return Diagnosis("degrees", message, variant=lambda axis, angle: reference(axis, np.deg2rad(angle)),
+                     hint=hint)
+
+
+def scalar_last_output(message, hint="Scalar first: q = [q0, q1, q2, q3] with q0 = cos(phi/2)."):
+    """The student's quaternion is scalar-last [x, y, z, w]."""
+    return Diagnosis("scalar-last", message, repair=lambda o, *a: np.r_[o[3], o[:3]], hint=hint)
+
+
+def reversed_order(message, variant, hint=""):
+    return Diagnosis("reversed order", message, variant=variant, hint=hint)
+
+
+def float_args(*args):
+    """Probe arguments as float arrays (lists and arrays), other values unchanged."""
+    return tuple(np.asarray(a, dtype=float) if isinstance(a, (list, np.ndarray)) else a for a in args)

@@ -1,0 +1,182 @@
+"""Notebook 03 (points and composition): transform_point, compose, normalize_rotation."""
+
+from __future__ import annotations
+
+import numpy as np
+
+import orientlab as ol
+
+from .base import (
+    Diagnosis,
+    Exercise,
+    Probe,
+    draw_rotation,
+    public_rng,
+    reversed_order,
+    rotations,
+    tagged,
+    transposed_output,
+)
+
+#: rot_x(pi / 2) with exact entries (0, +-1), as a hand-written frame has.
+EXACT_QUARTER_X = np.array([[1.0, 0, 0], [0, 0, -1], [0, 1, 0]])
+
+
+def _probes_compose():
+    Rs = rotations("compose", 8)
+    probes = [Probe("two random rotations", (Rs[i], Rs[i + 1])) for i in range(0, 8, 2)]
+    probes.append(Probe("a rotation and the identity", (Rs[0], np.eye(3)), tagged("identity")))
+    probes.append(Probe("two rotations by pi", (np.diag([1.0, -1, -1]), np.diag([-1.0, 1, -1])),
+                        tagged("pi", "exact")))
+    probes.append(Probe("an exact quarter turn and a rotation", (EXACT_QUARTER_X, Rs[3]),
+                        tagged("exact")))
+    return probes
+
+
+def _probes_point():
+    Rs = rotations("point", 5)
+    rng = public_rng("point-x")
+    probes = [Probe("a random rotation and point", (R, rng.standard_normal(3))) for R in Rs]
+    probes.append(Probe("the identity", (np.eye(3), np.array([1.0, 2.0, 3.0])), tagged("identity")))
+    probes.append(Probe("an exact quarter turn about x", (EXACT_QUARTER_X, np.array([0.0, 1.0, 0.0])),
+                        tagged("exact")))
+    return probes
+
+
+def _reflection_trap():
+    """A matrix near a reflection: its plain U V^T has det = -1."""
+    return np.diag([1.0, 1.0, -1.0]) @ ol.rot_z(0.3) * 1.01 + 1e-3 * np.eye(3)
+
+
+def _probes_normalize():
+    rng = public_rng("normalize")
+    probes = []
+    for R in rotations("normalize", 4):
+        probes.append(Probe("a rotation that drifted out of SO(3)",
+                            (R + 1e-3 * rng.standard_normal((3, 3)),)))
+    probes.append(Probe("a matrix whose plain U V^T is a reflection", (_reflection_trap(),),
+                        tagged("reflection")))
+    probes.append(Probe("an exact rotation", (ol.rot_x(0.4),)))
+    probes.append(Probe("the identity", (np.eye(3),), tagged("identity")))
+    probes.append(Probe("a rotation scaled by 2", (2.0 * rotations("normalize-scaled", 1)[0],),
+                        tagged("non-unit")))
+    return probes
+
+
+def _draw_drifted(rng):
+    return (draw_rotation(rng) + 1e-3 * rng.standard_normal((3, 3)),)
+
+
+def _reflection_output(outputs, probes, wrong):
+    """An orthonormal result with det -1 for some input: U V^T without the det fix."""
+    return any(np.isfinite(o).all() and np.linalg.det(o) < 0
+               and np.abs(o.T @ o - np.eye(3)).max() <= 1e-6 for o in outputs)
+
+
+def _not_orthonormal(outputs, probes, wrong):
+    return any(np.isfinite(o).all() and np.abs(o.T @ o - np.eye(3)).max() > 1e-6 for o in outputs)
+
+
+def _rotation_not_nearest(outputs, probes, wrong):
+    return all(ol.is_rotation_matrix(o) for o in outputs)
+
+
+def _svd_v_not_vt(M):
+    """U diag(1, 1, d) V with V^T where V belongs (np.linalg.svd returns V^T already)."""
+    U, _, Vt = np.linalg.svd(M)
+    return U @ np.diag([1.0, 1.0, np.linalg.det(U @ Vt.T)]) @ Vt.T
+
+
+def _gram_schmidt(M):
+    Q, R = np.linalg.qr(M)
+    Q = Q * np.sign(np.diag(R))
+    return Q if np.linalg.det(Q) > 0 else Q * [1, 1, -1]
+
+
+EXERCISES = [
+    Exercise(
+        id="composition.point", notebook="03-points-and-composition", variable="transform_point",
+        points=1, kind="function",
+        expects="a function transform_point(R_ab, x_b) returning x_a (a 3-vector)",
+        reference=lambda R, x: R @ x, output="vector", probes=_probes_point,
+        draw=lambda rng: (draw_rotation(rng), rng.standard_normal(3) * rng.uniform(0.1, 10)),
+        section="Action on points",
+        diagnoses=(
+            Diagnosis("transpose",
+                      "This maps the other way: R_ab^T x = R_ba x takes a point from frame a to "
+                      "frame b. (x @ R is the same as R^T x.) Use x^a = R_ab x^b.",
+                      variant=lambda R, x: R.T @ x,
+                      hint="The source frame is the right index of R_ab: x_b goes on the right."),
+            Diagnosis("elementwise product",
+                      "`*` multiplies entry by entry (R_ab * x_b is a 3x3 array); use the matrix "
+                      "product `R_ab @ x_b`.", variant=lambda R, x: R * x, raw=True,
+                      hint="`@` is the matrix product in numpy; `*` is entry by entry."),
+            Diagnosis("elementwise product",
+                      "`*` multiplies entry by entry; summing (R * x) over its rows is not R x. Use "
+                      "the matrix product `R_ab @ x_b`.",
+                      variant=lambda R, x: (R * x).sum(axis=0),
+                      hint="`@` is the matrix product in numpy; `*` is entry by entry."),
+        ),
+        hints=("The source frame is the right index of R_ab.",),
+    ),
+    Exercise(
+        id="composition.compose", notebook="03-points-and-composition", variable="compose", points=1,
+        kind="function", expects="a function compose(R_ab, R_bc) returning R_ac (a 3x3 array)",
+        reference=lambda R_ab, R_bc: R_ab @ R_bc, output="matrix", probes=_probes_compose,
+        draw=lambda rng: (draw_rotation(rng), draw_rotation(rng)), section="Composition",
+        diagnoses=(
+            reversed_order("The product is in the reversed order: R_bc R_ab. Use the index rule: "
+                           "R_ac = R_ab R_bc, the inner indices (b, b) are equal.",
+                           variant=lambda A, B: B @ A,
+                           hint="Indices pair up: destination, intermediate, source."),
+            Diagnosis("elementwise product",
+                      "This is the elementwise product: `*` multiplies numpy arrays entry by "
+                      "entry. Use the matrix product `@`.", variant=lambda A, B: A * B,
+                      hint="`@` is the matrix product in numpy; `*` is entry by entry."),
+            transposed_output("The result is the transpose (inverse) of R_ac: that is R_ca = R_ac^T.",
+                              hint="R_ac takes points from frame c to frame a."),
+            Diagnosis("transpose",
+                      "One factor is transposed: R_ab^T = R_ba goes the other way.",
+                      variant=lambda A, B: A.T @ B),
+            Diagnosis("transpose",
+                      "One factor is transposed: R_bc^T = R_cb goes the other way.",
+                      variant=lambda A, B: A @ B.T),
+        ),
+        hints=("Write x^a = R_ab x^b and x^b = R_bc x^c, and substitute.",
+               "Indices pair up: destination, intermediate, source."),
+    ),
+    Exercise(
+        id="composition.normalize", notebook="03-points-and-composition", variable="normalize_rotation",
+        points=1, kind="function",
+        expects="a function normalize_rotation(M) returning the nearest rotation matrix (3x3, det +1)",
+        reference=ol.project_to_so3, output="matrix", probes=_probes_normalize, draw=_draw_drifted,
+        section="Normalisation",
+        diagnoses=(
+            Diagnosis("reflection",
+                      "For one input your result has det = -1: it is a reflection, not a rotation. "
+                      "That is what the lecture's U V^T gives when det(U V^T) = -1; use "
+                      "U diag(1, 1, det(U V^T)) V^T.", test=_reflection_output,
+                      hint="Check np.linalg.det of your result for an input close to a reflection."),
+            Diagnosis("not orthonormal",
+                      "Your result is not orthonormal (R^T R is not the identity), so it is not "
+                      "a rotation. Take the SVD M = U S V^T and drop S.", test=_not_orthonormal,
+                      hint="np.linalg.svd(M) returns U, S and V^T (already transposed)."),
+            Diagnosis("V for V^T",
+                      "You transposed V^T once more: np.linalg.svd returns U, S and V^T (already "
+                      "transposed), so the nearest rotation is U diag(1, 1, d) Vt, not U ... Vt.T.",
+                      variant=_svd_v_not_vt,
+                      hint="U, S, Vt = np.linalg.svd(M): Vt is V^T."),
+            Diagnosis("gram-schmidt",
+                      "Your result is a rotation, but not the nearest one: Gram-Schmidt (or QR) keeps "
+                      "the first column's direction and pushes the whole error into the others. The "
+                      "SVD spreads it: U diag(1, 1, det(U V^T)) V^T.", variant=_gram_schmidt,
+                      hint="The nearest rotation comes from the SVD, not from QR."),
+            Diagnosis("not nearest",
+                      "Your result is a rotation, but not the nearest one to M. The SVD gives the "
+                      "nearest: U diag(1, 1, det(U V^T)) V^T.", test=_rotation_not_nearest,
+                      hint="The nearest rotation comes from the SVD: M = U S V^T."),
+        ),
+        hints=("np.linalg.svd(M) returns U, S and V^T (already transposed).",
+               "Check np.linalg.det of your result for an input close to a reflection."),
+    ),
+]

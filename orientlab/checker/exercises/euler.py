@@ -1,0 +1,171 @@
+"""Notebook 04 (Euler angles): the roll-pitch-yaw product and its inverse, gimbal lock included."""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+
+import orientlab as ol
+
+from .base import Diagnosis, Exercise, Probe, degrees_output, draw_rotation, reversed_order, rotations, tagged
+
+
+def _sym():
+    from orientlab import symbolic as S
+    return S
+
+
+def exact_lock(sign: int, delta: float, exact_trig: tuple | None = None) -> np.ndarray:
+    """R = Rz(yaw) Ry(sign pi/2) Rx(roll) with exact zeros and +-1 where the lock puts them.
+
+    At pitch = +pi/2 only delta = roll - yaw is determined; at -pi/2 only delta = roll + yaw:
+    R = [[0, s d, c d], [0, c d, -s d], [-1, 0, 0]] (pitch +pi/2), and
+    R = [[0, -s d, -c d], [0, c d, -s d], [1, 0, 0]] (pitch -pi/2), c d = cos(delta).
+    """
+    c, s = exact_trig if exact_trig is not None else (np.cos(delta), np.sin(delta))
+    if sign > 0:
+        return np.array([[0.0, s, c], [0.0, c, -s], [-1.0, 0.0, 0.0]])
+    return np.array([[0.0, -s, -c], [0.0, c, -s], [1.0, 0.0, 0.0]])
+
+
+def _probes_rpy():
+    lock = tagged("exact lock")
+    near = tagged("near lock")
+    probes = [Probe("a random rotation", (R,)) for R in rotations("rpy", 5)]
+    probes += [
+        Probe("the identity", (np.eye(3),), tagged("identity")),
+        Probe("pitch = +90 degrees exactly (gimbal lock)", (exact_lock(+1, 0.8),), lock),
+        Probe("pitch = -90 degrees exactly (gimbal lock)", (exact_lock(-1, -1.9),), lock),
+        Probe("a hand-written frame at pitch = +90 degrees", (exact_lock(+1, 0.0, (1.0, 0.0)),), lock),
+        Probe("a hand-written frame at pitch = -90 degrees", (exact_lock(-1, 0.0, (0.0, 1.0)),), lock),
+        Probe("pitch = +90 degrees as float math gives it", (ol.matrix_from_rpy(0.3, np.pi / 2, -0.5),),
+              lock),
+        Probe("pitch 1e-3 from +90 degrees", (ol.matrix_from_rpy(0.4, np.pi / 2 - 1e-3, 1.1),), near),
+        Probe("pitch 1e-6 from -90 degrees", (ol.matrix_from_rpy(-1.2, -np.pi / 2 + 1e-6, 0.7),), near),
+        Probe("pitch 1e-10 from +90 degrees", (ol.matrix_from_rpy(2.0, np.pi / 2 - 1e-10, -0.3),), near),
+        Probe("yaw near 180 degrees", (ol.matrix_from_rpy(0.1, 0.2, np.pi - 1e-3),)),
+        Probe("roll = 180 degrees exactly", (np.diag([1.0, -1.0, -1.0]),), tagged("pi", "exact")),
+    ]
+    return probes
+
+
+def _draw_rpy(rng):
+    """A random rotation, or one within 1e-10 .. 1e-2 of gimbal lock."""
+    if rng.random() < 0.5:
+        return (draw_rotation(rng),)
+    pitch = rng.choice([-1, 1]) * (np.pi / 2 - 10.0 ** rng.uniform(-10, -2))
+    return (ol.matrix_from_rpy(rng.uniform(-np.pi, np.pi), pitch, rng.uniform(-np.pi, np.pi)),)
+
+
+def _rpy(R):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ol.GimbalLockWarning)
+        r, p, y = ol.rpy_from_matrix(R)
+    return np.array([r, p, y])
+
+
+def _euler_xyz(R):
+    """The angles of R = Rx(a) Ry(b) Rz(c), returned as if they were (roll, pitch, yaw)."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ol.GimbalLockWarning)
+        return ol.euler_from_matrix(R, "XYZ")
+
+
+def _nan_at_lock(outputs, probes, wrong):
+    return any(np.isnan(o).any() and p.tags & {"exact lock", "near lock"}
+               for o, p in zip(outputs, probes, strict=True))
+
+
+def _wrong_at(tag):
+    def test(outputs, probes, wrong):
+        return any(w and tag in p.tags for w, p in zip(wrong, probes, strict=True))
+    return test
+
+
+def _swap(o, *args):
+    return o[::-1].copy()
+
+
+EXERCISES = [
+    Exercise(
+        id="euler.rpy_matrix", notebook="04-euler-angles", variable="R_rpy", points=2, kind="sympy",
+        expects="a 3x3 sympy Matrix in θ1, θ2, θ3: Rz(θ3) Ry(θ2) Rx(θ1)",
+        reference=lambda: _sym().rpy_matrix(), symbols=("theta1", "theta2", "theta3"),
+        section="The roll-pitch-yaw matrix", reference_calls=("S.rpy_matrix",),
+        diagnoses=(
+            reversed_order("The product is in the reversed order, Rx(θ1) Ry(θ2) Rz(θ3). "
+                           "That is the same rotations about the fixed axes instead of the moving "
+                           "ones (intrinsic vs extrinsic). The lecture's sequence is "
+                           "Rz(θ3) Ry(θ2) Rx(θ1).",
+                           variant=lambda: (lambda S: S.rot_x(S.theta1) * S.rot_y(S.theta2)
+                                            * S.rot_z(S.theta3))(_sym()),
+                           hint="The rightmost factor acts first on a point: roll, then pitch, then yaw."),
+            Diagnosis("swapped angles",
+                      "Roll and yaw are swapped: θ1 (roll) belongs to Rx and θ3 (yaw) to Rz.",
+                      variant=lambda: (lambda S: S.rot_z(S.theta1) * S.rot_y(S.theta2)
+                                       * S.rot_x(S.theta3))(_sym()),
+                      hint="θ1 = roll about x, θ2 = pitch about y, θ3 = yaw about z."),
+            Diagnosis("transpose",
+                      "This is the transpose (inverse) of the roll-pitch-yaw matrix: the product "
+                      "of the three transposed factors in the reversed order.",
+                      variant=lambda: _sym().rpy_matrix().T,
+                      hint="Multiply Rz(θ3) * Ry(θ2) * Rx(θ1), in that order."),
+            Diagnosis("transposed factors",
+                      "Each of your principal rotations is transposed (the rotation by -θ): check "
+                      "the signs of the sines in R_x, R_y and R_z first.",
+                      variant=lambda: (lambda S: S.rot_z(S.theta3).T * S.rot_y(S.theta2).T
+                                       * S.rot_x(S.theta1).T)(_sym()),
+                      hint="Check your R_x, R_y and R_z against notebook 02."),
+        ),
+        hints=("Multiply the three principal rotations; sympy does the algebra.",
+               "The rightmost factor acts first on a point: roll, then pitch, then yaw."),
+    ),
+    Exercise(
+        id="euler.rpy_from_matrix", notebook="04-euler-angles", variable="rpy_from_R", points=2,
+        kind="function",
+        expects="a function rpy_from_R(R) returning (roll, pitch, yaw) in radians",
+        reference=_rpy, output="rpy", probes=_probes_rpy, draw=_draw_rpy,
+        section="Back from the matrix: gimbal lock",
+        diagnoses=(
+            Diagnosis("nan at gimbal lock",
+                      "Your function returns NaN at (or next to) gimbal lock (pitch = ±90 degrees). "
+                      "There roll and yaw are not unique; any pair with the right combination is "
+                      "correct, so set one of them (e.g. roll = 0) and solve for the other with atan2.",
+                      test=_nan_at_lock, where=tagged("exact lock", "near lock"),
+                      hint="At gimbal lock r11 = r21 = r32 = r33 = 0: atan2(0, 0) tells you nothing."),
+            Diagnosis("swapped angles",
+                      "You returned (yaw, pitch, roll); the order asked for is (roll, pitch, yaw).",
+                      repair=_swap, hint="Return roll first: (θ1, θ2, θ3)."),
+            degrees_output(),
+            Diagnosis("transpose",
+                      "These are the angles of R^T (the inverse rotation): check which entries "
+                      "hold -sin(pitch), and the signs in your atan2 calls.",
+                      variant=lambda R: _rpy(R.T),
+                      hint="r31 = -sin(θ2), r32 = sin(θ1) cos(θ2), r21 = cos(θ2) sin(θ3)."),
+            Diagnosis("intrinsic vs extrinsic",
+                      "You decomposed R as Rx(roll) Ry(pitch) Rz(yaw), the other order (the same "
+                      "rotations about the fixed axes instead of the moving ones). Roll-pitch-yaw "
+                      "is R = Rz(yaw) Ry(pitch) Rx(roll): r31 = -sin(pitch).",
+                      variant=_euler_xyz, hint="In Rz Ry Rx the entry r31 is -sin(θ2)."),
+            Diagnosis("no lock branch",
+                      "Right away from gimbal lock, wrong exactly at it (pitch = ±90 degrees with "
+                      "exact zeros, as a hand-written frame has): there r32 = r33 = 0 and "
+                      "r11 = r21 = 0, so atan2(r32, r33) and atan2(r21, r11) are atan2(0, 0) = 0 "
+                      "and the matrix you return is not R. At the lock set roll = 0 and take yaw "
+                      "from the entries that still hold it (r12, r22).",
+                      test=_wrong_at("exact lock"), where=tagged("exact lock"),
+                      hint="At pitch = +90 degrees, R = [[0, sin(r - y), cos(r - y)], "
+                           "[0, cos(r - y), -sin(r - y)], [-1, 0, 0]]."),
+            Diagnosis("snaps near lock",
+                      "Right at gimbal lock and away from it, wrong close to it (pitch 1e-3 .. 1e-10 "
+                      "from ±90 degrees): your function treats a rotation near the lock as locked, "
+                      "and the matrix of the angles you return is not R. Only take the lock branch "
+                      "when cos(pitch) is exactly 0 (or use atan2 throughout).",
+                      test=_wrong_at("near lock"), where=tagged("near lock"),
+                      hint="Pitch from atan2(-r31, sqrt(r11^2 + r21^2)) is accurate next to the lock."),
+        ),
+        hints=("r31 = -sin(θ2); use atan2 on pairs of entries for θ1 and θ3.",
+               "At gimbal lock r31 = ∓1 and only θ1 - θ3 (or θ1 + θ3) is determined."),
+    ),
+]

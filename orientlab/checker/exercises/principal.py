@@ -1,0 +1,43 @@
+"""Notebook 02 (principal rotations): R_x, R_y and R_z as sympy matrices."""
+
+from __future__ import annotations
+
+from .base import Diagnosis, Exercise
+
+
+def _principal(axis):
+    def build():
+        from orientlab import symbolic as S
+        return S.principal_rotation(axis)
+    return build
+
+
+def _exercise(a):
+    return Exercise(
+        id=f"principal.rot_{a}", notebook="02-principal-rotations", variable=f"R_{a}", points=1,
+        kind="sympy", expects=f"a 3x3 sympy Matrix in the symbol theta: R_{a}(theta)",
+        reference=_principal(a), symbols=("theta",), section=f"R_{a}",
+        reference_calls=(f"S.rot_{a}", "S.principal_rotation"),
+        diagnoses=(
+            Diagnosis("transpose",
+                      "The signs of the sines are swapped: this is the transpose, R^T = "
+                      f"R_{a}(-θ), the rotation the other way (R_ba instead of R_ab). "
+                      "Column j must be where basis vector j goes.",
+                      variant=lambda: _principal(a)().T,
+                      hint=f"Rotate e_{'xyz'[('xyz'.index(a) + 1) % 3]} by a small positive θ: "
+                           "which way does it move? That image is its column."),
+            *[Diagnosis("wrong axis",
+                        f"This is the rotation about the {b} axis, not the {a} axis: the {a} axis "
+                        f"must stay fixed, so column {'xyz'.index(a) + 1} is e_{a}.",
+                        variant=lambda b=b: _principal(b)(),
+                        hint=f"Which basis vector does a rotation about the {a} axis leave alone?")
+              for b in "xyz" if b != a],
+        ),
+        hints=("Write where e_x, e_y and e_z go when rotated by θ about the "
+               f"{a} axis; those images are the columns.",
+               f"Only the plane perpendicular to the {a} axis turns: in it, a vector at "
+               "angle 0 goes to (cos θ, sin θ) in the next two axes (in cyclic order)."),
+    )
+
+
+EXERCISES = [_exercise(a) for a in "xyz"]

@@ -1,0 +1,150 @@
+"""What an answer may be, and when two answers are the same: one place for shapes and tolerances.
+
+An exercise's answer is one of three kinds (``Exercise.kind``):
+
+* ``"sympy"``: a 3x3 symbolic matrix, judged by :mod:`orientlab.checker.symbolic_judge`;
+* ``"value"``: numbers typed or computed in a cell (e.g. a reflection matrix);
+* ``"function"``: a function the checker calls on its test inputs.
+
+Values and function results are read as one of the *outputs* below, each owning its shape,
+its reading (what a student may return), its equivalence and its tolerance.  The README's
+"Answer kinds and tolerances" table is this module in words.
+
+========== =============== ============================================= ===========
+output     shape           same when                                     tolerance
+========== =============== ============================================= ===========
+matrix     (3, 3)          rotations: geodesic angle; others: entries    1e-8 rad
+vector     (3,)            entries (relative to the largest)             1e-8
+quaternion (4,)            q or -q (the double cover)                    1e-8
+quat-exact (4,)            entries (a product is not sign-free)          1e-8
+rpy        (3,)            the matrices Rz(y) Ry(p) Rx(r) (lock-safe)    1e-8 rad
+axis-angle (axis, angle)   unit axis; the matrices (v, phi) ~ (-v, -phi) 1e-8 rad
+========== =============== ============================================= ===========
+
+Typed values (``"value"``) use 1e-6: eight digits typed by hand are right.  A 3-vector may come
+as shape (3,), (3, 1) or (1, 3); an angle as a float or a one-element array; complex arrays with
+a zero imaginary part are read as real.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+import orientlab as ol
+
+from .coerce import AnswerError, to_float_array
+
+#: Tolerance of computed results (function answers).
+COMPUTED = 1e-8
+#: Tolerance of values a student types by hand.
+TYPED = 1e-6
+
+
+@dataclass(frozen=True)
+class Output:
+    """One kind of numeric result: its name, shape, description and tolerance."""
+
+    name: str
+    shape: tuple
+    what: str
+    tol: float = COMPUTED
+
+    def read(self, nested) -> np.ndarray:
+        """A float array of ``shape`` from plain data; AnswerError says what was expected."""
+        return to_float_array(nested, self.shape, self.what)
+
+    def same(self, a: np.ndarray, b: np.ndarray, tol: float | None = None) -> bool:
+        """Whether ``a`` is the reference ``b``, within ``tol`` (default: this output's)."""
+        tol = self.tol if tol is None else tol
+        if not np.isfinite(a).all():
+            return False
+        return float(np.abs(a - b).max()) <= tol * max(1.0, float(np.abs(b).max()))
+
+    def with_tol(self, tol: float) -> Output:
+        return type(self)(self.name, self.shape, self.what, tol)
+
+
+@dataclass(frozen=True)
+class MatrixOutput(Output):
+    def same(self, a, b, tol=None):
+        tol = self.tol if tol is None else tol
+        if not np.isfinite(a).all():
+            return False
+        if ol.is_rotation_matrix(b) and ol.is_rotation_matrix(a, atol=max(10 * tol, 1e-7)):
+            return float(ol.angle_between(ol.project_to_so3(a), b)) <= tol
+        return super().same(a, b, tol)
+
+
+@dataclass(frozen=True)
+class QuaternionOutput(Output):
+    def same(self, a, b, tol=None):
+        return super().same(a, b, tol) or super().same(-a, b, tol)
+
+
+@dataclass(frozen=True)
+class RpyOutput(Output):
+    def same(self, a, b, tol=None):
+        tol = self.tol if tol is None else tol
+        if not np.isfinite(a).all() or np.abs(a).max() > 1e6:
+            return False
+        A, B = ol.matrix_from_rpy(*a), ol.matrix_from_rpy(*b)
+        return float(ol.angle_between(A, B)) <= tol
+
+
+@dataclass(frozen=True)
+class AxisAngleOutput(Output):
+    """An (axis, angle) pair, read as four numbers ``[v1, v2, v3, phi]``."""
+
+    def read(self, nested):
+        if type(nested) is list and len(nested) == 2:
+            axis = np.array(_flat(nested[0]), dtype=float)
+            angle = np.array(_flat(nested[1]), dtype=float)
+            if axis.size == 3 and angle.size == 1:
+                return np.r_[axis, angle]
+            raise AnswerError(f"expected {self.what}: an axis of 3 numbers and one angle, got "
+                              f"{axis.size} and {angle.size} numbers")
+        flat = _flat(nested)
+        if len(flat) == 4:
+            return np.array(flat, dtype=float)
+        raise AnswerError(f"expected {self.what}, for example `return axis, angle`")
+
+    def same(self, a, b, tol=None):
+        tol = self.tol if tol is None else tol
+        if not np.isfinite(a).all() or abs(float(np.linalg.norm(a[:3])) - 1.0) > 1e-6 \
+                or abs(a[3]) > 1e6:
+            return False
+        A = ol.matrix_from_axis_angle(a[:3], a[3])
+        return float(ol.angle_between(A, ol.matrix_from_axis_angle(b[:3], b[3]))) <= tol
+
+
+def _flat(nested) -> list:
+    if type(nested) is list:
+        return [x for item in nested for x in _flat(item)]
+    if type(nested) is float:
+        return [nested]
+    raise AnswerError("expected numbers")
+
+
+OUTPUTS = {
+    "matrix": MatrixOutput("matrix", (3, 3), "a 3x3 matrix"),
+    "vector": Output("vector", (3,), "a 3-vector"),
+    "quaternion": QuaternionOutput("quaternion", (4,), "a quaternion [q0, q1, q2, q3]"),
+    "quaternion-exact": Output("quaternion-exact", (4,), "a quaternion [q0, q1, q2, q3]"),
+    "rpy": RpyOutput("rpy", (3,), "three angles (roll, pitch, yaw)"),
+    "axis-angle": AxisAngleOutput("axis-angle", (4,), "a pair (axis, angle)"),
+}
+
+
+def output_of(ex) -> Output:
+    """The output kind of an exercise, with the typed-value tolerance for ``"value"`` answers."""
+    out = OUTPUTS[ex.output]
+    return out.with_tol(TYPED) if ex.kind == "value" else out
+
+
+def plain(value) -> np.ndarray:
+    """A reference output as one flat float array (an (axis, angle) pair becomes four numbers)."""
+    if isinstance(value, tuple) and len(value) == 2 and np.ndim(value[0]) == 1:
+        return np.r_[np.asarray(value[0], float), float(value[1])]
+    return np.asarray(value, dtype=float)

@@ -1,0 +1,213 @@
+"""Judging a sympy answer: numeric agreement at many points first, then a proof under a budget.
+
+An answer is a 3x3 matrix in the exercise's symbols.  It is evaluated at
+:data:`SAMPLE_POINTS` points spread over the whole domain (small angles, angles beyond ±π,
+quaternions near the identity and near 180 degrees; the grader adds as many more drawn from
+the course secret).  Agreement everywhere is then proved with sympy (``simplify`` of the
+difference, or a reduction modulo q0² + q1² + q2² + q3² = 1), in a child process with a time
+limit of :data:`PROOF_SECONDS`.  An answer that agrees at every point but that sympy cannot
+prove equal in time is accepted with a note; the non-smooth functions (sign, Abs, Piecewise,
+...) that could make a wrong matrix agree at finitely many points are refused when the answer
+is read (:data:`orientlab.checker.coerce.NON_SMOOTH`).
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+
+import numpy as np
+
+from .coerce import AnswerError, from_tree
+from .exercises.base import public_rng, secret_rng
+from .probes import run_isolated
+from .result import result
+
+#: Points every sympy answer is evaluated at (and as many hidden ones when grading).
+SAMPLE_POINTS = 64
+#: Seconds a proof may take before the numeric agreement alone decides.
+PROOF_SECONDS = 1.5
+#: Numeric agreement required at every sample point (relative to the entry's size).
+SAMPLE_TOL = 1e-9
+
+
+def _symbols(ex):
+    from orientlab import symbolic as S
+    return {name: getattr(S, name) for name in ex.symbols}
+
+
+def _angles(rng, n):
+    """n angles: a third uniform in [-π, π], a third small (1e-3 .. 0.6), a third beyond ±π."""
+    k = n // 3
+    sign = rng.choice([-1.0, 1.0], n)
+    uniform = rng.uniform(-math.pi, math.pi, n - 2 * k)
+    small = 10.0 ** rng.uniform(-3, math.log10(0.6), k)
+    beyond = rng.uniform(math.pi, 4 * math.pi, k)
+    return rng.permutation(np.r_[uniform, sign[:k] * small, sign[k:2 * k] * beyond])
+
+
+def _quaternions(rng, n):
+    """n unit quaternions: random, near the identity, under 95 degrees, near 180, q0 < 0."""
+    axes = rng.standard_normal((n, 3))
+    axes /= np.linalg.norm(axes, axis=1, keepdims=True)
+    k = n // 5
+    angle = np.r_[rng.uniform(0, 2 * math.pi, n - 4 * k),
+                  10.0 ** rng.uniform(-3, -0.3, k),                 # near the identity
+                  rng.uniform(0, math.radians(95), k),
+                  math.pi - 10.0 ** rng.uniform(-3, -0.5, k),       # near 180 degrees
+                  rng.uniform(0, 2 * math.pi, k)]
+    q = np.c_[np.cos(angle / 2), np.sin(angle / 2)[:, None] * axes]
+    q[-k:] *= -1.0 if q[-k:, 0].mean() > 0 else 1.0                 # some with q0 < 0
+    return q
+
+
+def sample_points(ex, secret: bytes | None = None) -> np.ndarray:
+    """The points a sympy answer is evaluated at: the public ones, plus hidden ones from ``secret``."""
+    rngs = [public_rng("points:" + ex.id)]
+    if secret:
+        rngs.append(secret_rng(secret, "points:" + ex.id))
+    blocks = []
+    for rng in rngs:
+        if ex.unit_quaternion:
+            blocks.append(_quaternions(rng, SAMPLE_POINTS))
+        else:
+            blocks.append(np.stack([_angles(rng, SAMPLE_POINTS) for _ in ex.symbols], axis=1))
+    return np.concatenate(blocks)
+
+
+def _evaluate(M, symbols, points):
+    """Numeric values of a sympy Matrix at points, shape (n, 3, 3); None where it cannot be
+    evaluated or is not real there."""
+    import sympy as sp
+
+    try:
+        f = sp.lambdify(symbols, M, modules="numpy")
+    except Exception:  # noqa: BLE001 - an expression numpy cannot print
+        return None
+    vals = []
+    with np.errstate(all="ignore"):
+        for pt in points:
+            try:
+                v = np.array(f(*pt), dtype=complex)
+            except Exception:  # noqa: BLE001 - e.g. division by zero in the answer
+                return None
+            if v.shape != (3, 3) or not np.isfinite(v).all():
+                return None
+            if np.abs(v.imag).max() > 1e-9 * max(1.0, float(np.abs(v.real).max())):
+                return None
+            vals.append(v.real)
+    return np.array(vals)
+
+
+@functools.lru_cache(maxsize=64)
+def _reference_values(ex_id: str, secret: bytes | None):
+    from .exercises import REGISTRY
+
+    ex = REGISTRY[ex_id]
+    syms = _symbols(ex)
+    order = [syms[n] for n in ex.symbols]
+    points = sample_points(ex, secret)
+    values = {"reference": _evaluate(ex.reference(), order, points)}
+    for i, d in enumerate(ex.diagnoses):
+        values[i] = _evaluate(d.variant(), order, points)
+    return points, values
+
+
+def _close(a, b) -> bool:
+    return a is not None and b is not None and bool(
+        (np.abs(a - b) <= SAMPLE_TOL * np.maximum(1.0, np.abs(b))).all())
+
+
+def _proof(ex, M, ref, order):
+    """Yield True if sympy proves M == ref (run in a child under a time limit)."""
+    import sympy as sp
+
+    diff = M - ref
+    if ex.unit_quaternion:
+        norm = sum(s**2 for s in order) - 1
+        for e in diff:
+            e = sp.expand(e)
+            if e == 0:
+                continue
+            _, rem = sp.reduced(e, [norm], *order)
+            if sp.expand(rem) != 0:
+                yield False
+                return
+        yield True
+        return
+    odd = (sp.exp, sp.re, sp.im, sp.sec, sp.csc, sp.cot, sp.conjugate, sp.sinh, sp.cosh)
+    for e in diff:
+        if e.has(sp.I, *odd):
+            e = sp.expand_complex(e.rewrite(sp.cos))
+        if sp.simplify(sp.expand_trig(e)) != 0:
+            yield False
+            return
+    yield True
+
+
+def prove(ex, M, ref, order) -> bool | None:
+    """True (proved equal), False (sympy says they differ) or None (no verdict in time)."""
+    got, _ = run_isolated(lambda: _proof(ex, M, ref, order), PROOF_SECONDS)
+    return got[0] if got and type(got[0]) is bool else None
+
+
+def judge_tree(ex, tree, attempt=0, from_list=False, secret=None):
+    """Judge a sympy answer given as a tree of plain data (see coerce.to_tree)."""
+    import sympy as sp
+
+    syms = _symbols(ex)
+    try:
+        M = from_tree(tree, syms)
+    except AnswerError as exc:
+        return result(ex, "invalid", f"Expected {ex.expects}: {exc}.")
+    except (TypeError, ValueError, RecursionError, ZeroDivisionError, OverflowError):
+        return result(ex, "invalid", f"Expected {ex.expects}; the expression could not be read.")
+    if not isinstance(M, sp.MatrixBase):
+        return result(ex, "invalid", f"Expected {ex.expects}, got a single expression.")
+    if M.shape != (3, 3):
+        return result(ex, "invalid", f"Expected {ex.expects}, got a {M.shape[0]}x{M.shape[1]} matrix.")
+    unknown = sorted(str(s) for s in M.free_symbols if str(s) not in syms)
+    if unknown:
+        msg = f"Your matrix uses {', '.join(unknown)}; expected only {', '.join(ex.symbols)}."
+        if ex.unit_quaternion and "q4" in unknown:
+            msg += (" The lecture's slide numbers the components q1..q4 with q1 the scalar; in this "
+                    "workbook q = q0 + q1 i + q2 j + q3 k, so the scalar is q0.")
+        return result(ex, "invalid", msg)
+    order = [syms[n] for n in ex.symbols]
+    points, known = _reference_values(ex.id, secret)
+    ref_vals = known["reference"]
+    vals = _evaluate(M, order, points)
+    if _close(vals, ref_vals):
+        proved = prove(ex, M, ex.reference(), order)
+        if proved is False:
+            # equal at every point yet provably different: only possible for a form sympy
+            # misjudges; the numbers decide, with a note
+            proved = None
+        extra = " (using q0² + q1² + q2² + q3² = 1)" if ex.unit_quaternion and proved else ""
+        notes = () if proved else (
+            f"Equal to the reference at {len(points)} points spread over all angles; sympy could "
+            f"not prove the difference 0 within {PROOF_SECONDS:g} s, so the form is unusual but "
+            "the values agree.",)
+        return result(ex, "correct", f"Correct: your matrix equals the reference{extra}.", notes=notes)
+    for i, diag in enumerate(ex.diagnoses):
+        if _close(vals, known[i]):
+            message = diag.message
+            if diag.key == "transpose" and from_list:
+                message = ("Your nested list is read row by row (as sp.Matrix reads it), and each "
+                           "inner list you wrote is a column: the matrix you gave is the transpose. "
+                           "Write the rows, or build it with sp.Matrix.hstack(col1, col2, col3).")
+            return result(ex, "incorrect", message, diag.key, attempt=attempt, diag=diag)
+    if vals is None:
+        return result(ex, "incorrect", "Your matrix cannot be evaluated at some angles "
+                      "(a division by zero, or a value that is not real).", "unknown", attempt=attempt)
+    bad = (np.abs(vals - ref_vals) > SAMPLE_TOL * np.maximum(1.0, np.abs(ref_vals))).any(axis=0)
+    det = np.linalg.det(vals)
+    gram = np.einsum("nki,nkj->nij", vals, vals) - np.eye(3)
+    entries = ", ".join(f"({r + 1}, {c + 1})" for r, c in zip(*np.nonzero(bad), strict=True))
+    msg = f"Not yet: the entries {entries} are wrong." if bad.sum() > 1 else \
+        f"Not yet: entry {entries} is wrong."
+    if np.abs(gram).max() > 1e-9:
+        msg += " Your matrix is not orthonormal for every angle, so it is not a rotation."
+    elif (det < 0).any():
+        msg += " Its determinant is -1: it is a reflection, not a rotation."
+    return result(ex, "incorrect", msg, "unknown", attempt=attempt)

@@ -1,0 +1,260 @@
+"""The workbook as a student sees it: JupyterLab started by `make lab`, driven in headless Chromium.
+
+For each notebook: open it, Run All, and require that every check cell shows its verdict
+("Correct" in the source notebooks, "Not attempted" in the practice copy), that no cell shows an
+error, that every plotting cell shows a picture and the widget renders, that the page logs no
+JavaScript error, and that the notebooks on disk are unchanged.  The source runs in the Light
+theme and the practice copy in the Dark one, where the check message must stay readable.  One
+wrong answer is typed into the practice copy through the page, and its named mistake must appear.
+A screenshot per notebook and theme goes to build/browser/.
+
+Needs Debian's chromium (/usr/bin/chromium) and playwright from PyPI; no browser download.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import re
+import secrets
+import shutil
+import socket
+import subprocess
+import time
+import urllib.request
+from pathlib import Path
+
+import nbformat
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+CHROMIUM = "/usr/bin/chromium"
+SHOTS = ROOT / "build" / "browser"
+NOTEBOOKS = sorted(p.stem for p in (ROOT / "notebooks").glob("*.ipynb"))
+
+pytestmark = pytest.mark.skipif(not os.access(CHROMIUM, os.X_OK),
+                                reason="needs Debian's chromium: apt-get install -y chromium")
+sync_api = pytest.importorskip("playwright.sync_api")
+
+PLOT_WORDS = ("plot.", "plt.")
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def _digest(folder: Path) -> dict:
+    return {p.name: hashlib.sha256(p.read_bytes()).hexdigest() for p in sorted(folder.glob("*.ipynb"))}
+
+
+class Lab:
+    """`make lab` on a folder, with its own settings, workspaces and runtime dirs and a token."""
+
+    def __init__(self, folder: Path, tmp: Path, theme: str):
+        self.folder, self.port, self.token = folder, _free_port(), secrets.token_hex(16)
+        settings = tmp / "settings"
+        for plugin, values in {
+            "@jupyterlab/apputils-extension/themes.jupyterlab-settings": {"theme": theme},
+            "@jupyterlab/docmanager-extension/plugin.jupyterlab-settings": {"autosave": False},
+            "@jupyterlab/notebook-extension/tracker.jupyterlab-settings": {"windowingMode": "none"},
+            "@jupyterlab/apputils-extension/notification.jupyterlab-settings": {
+                "fetchNews": "false", "checkForUpdates": False},
+        }.items():
+            path = settings / plugin
+            path.parent.mkdir(parents=True, exist_ok=True)
+            path.write_text(json.dumps(values))
+        env = {**os.environ, "JUPYTERLAB_SETTINGS_DIR": str(settings),
+               "JUPYTERLAB_WORKSPACES_DIR": str(tmp / "workspaces"),
+               "JUPYTER_RUNTIME_DIR": str(tmp / "runtime"), "JUPYTER_CONFIG_DIR": str(tmp / "config")}
+        env.pop("MPLBACKEND", None)
+        args = (f"--port={self.port} --ip=127.0.0.1 --ServerApp.token={self.token} "
+                "--ServerApp.port_retries=0 --LabApp.news_url=None")
+        self.proc = subprocess.Popen(["make", "--no-print-directory", "lab", f"LAB_DIR={folder}",
+                                      f"LAB_ARGS={args}"], cwd=ROOT, env=env,
+                                     stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                                     start_new_session=True)
+        deadline = time.monotonic() + 90
+        while time.monotonic() < deadline:
+            try:
+                urllib.request.urlopen(f"{self.base}/api/status?token={self.token}", timeout=2)
+                return
+            except OSError:
+                time.sleep(0.3)
+        self.close()
+        raise RuntimeError("JupyterLab did not start within 90 s")
+
+    @property
+    def base(self) -> str:
+        return f"http://127.0.0.1:{self.port}"
+
+    def url(self, name: str) -> str:
+        return f"{self.base}/lab/tree/{name}.ipynb?token={self.token}&reset"
+
+    def close(self):
+        try:
+            os.killpg(self.proc.pid, 15)
+            self.proc.wait(20)
+        except (ProcessLookupError, subprocess.TimeoutExpired):
+            os.killpg(self.proc.pid, 9)
+
+
+@pytest.fixture(scope="module")
+def browser():
+    with sync_api.sync_playwright() as p:
+        b = p.chromium.launch(executable_path=CHROMIUM, headless=True, args=[
+            "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+            "--disable-background-networking", "--disable-component-update", "--disable-sync"])
+        yield b
+        b.close()
+
+
+@pytest.fixture(scope="module")
+def practice(tmp_path_factory):
+    out = tmp_path_factory.mktemp("practice") / "practice"
+    subprocess.run([str(ROOT / ".venv" / "bin" / "orientlab"), "release", "--source",
+                    str(ROOT / "notebooks"), "--out", str(out)], check=True, capture_output=True)
+    return out
+
+
+def _open(browser, lab: Lab, name: str):
+    page = browser.new_page(viewport={"width": 1280, "height": 900})
+    errors: list[str] = []
+    page.on("pageerror", lambda exc: errors.append(f"pageerror: {exc}"))
+    page.on("console", lambda m: errors.append(f"console: {m.text}") if m.type == "error" else None)
+    page.goto(lab.url(name))
+    page.wait_for_selector(".jp-Notebook .jp-Cell", timeout=60_000)
+    page.wait_for_function(
+        "() => { const s = document.querySelector('.jp-Notebook-ExecutionIndicator');"
+        " return s && s.getAttribute('data-status') === 'idle'; }", timeout=60_000)
+    return page, errors
+
+
+def _run_all(page):
+    page.get_by_role("menuitem", name="Run", exact=True).click()
+    page.get_by_role("menuitem", name=re.compile(r"^Run All Cells")).click()
+    _wait_idle(page)
+
+
+def _wait_idle(page, timeout=240_000):
+    page.wait_for_function(
+        """() => {
+            const prompts = [...document.querySelectorAll('.jp-CodeCell .jp-InputPrompt')];
+            const ind = document.querySelector('.jp-Notebook-ExecutionIndicator');
+            return prompts.length > 0 && prompts.every(p => /\\[\\d+\\]/.test(p.textContent))
+                && ind && ind.getAttribute('data-status') === 'idle';
+        }""", timeout=timeout)
+    page.wait_for_timeout(500)
+
+
+def _cells(page) -> list[dict]:
+    return page.evaluate(
+        """() => [...document.querySelectorAll('.jp-Notebook .jp-Cell')].map(c => ({
+            code: c.classList.contains('jp-CodeCell'),
+            source: c.querySelector('.jp-InputArea-editor') ?
+                    c.querySelector('.jp-InputArea-editor').innerText : '',
+            output: c.querySelector('.jp-OutputArea') ? c.querySelector('.jp-OutputArea').innerText : '',
+            errors: c.querySelectorAll('[data-mime-type="application/vnd.jupyter.error"],'
+                                       + '.jp-OutputArea-output[data-mime-type*="stderr"]').length,
+            images: c.querySelectorAll('.jp-OutputArea img').length,
+            widgets: c.querySelectorAll('.jp-OutputArea .widget-slider, .jp-OutputArea .jupyter-widgets')
+                      .length,
+            results: [...c.querySelectorAll('.orientlab-result')].map(r => {
+                const s = getComputedStyle(r);
+                return {text: r.innerText, color: s.color, background: s.backgroundColor};
+            }),
+        }))""")
+
+
+def _shoot_cells(page, stem: Path):
+    """A picture of every plotting cell and of every check result, for people to look at."""
+    cells = page.locator(".jp-Notebook .jp-Cell")
+    for i in range(cells.count()):
+        cell = cells.nth(i)
+        if cell.locator(".orientlab-result, .jp-OutputArea img").count():
+            cell.scroll_into_view_if_needed()
+            cell.screenshot(path=f"{stem}-cell{i:02d}.png")
+
+
+def _luminance(css: str) -> float:
+    r, g, b = (int(x) / 255 for x in re.findall(r"\d+", css)[:3])
+    lin = [c / 12.92 if c <= 0.03928 else ((c + 0.055) / 1.055) ** 2.4 for c in (r, g, b)]
+    return 0.2126 * lin[0] + 0.7152 * lin[1] + 0.0722 * lin[2]
+
+
+def contrast(fg: str, bg: str) -> float:
+    a, b = sorted((_luminance(fg), _luminance(bg)), reverse=True)
+    return (a + 0.05) / (b + 0.05)
+
+
+def _check_notebook(page, name: str, verdict: str, errors: list):
+    nb = nbformat.read(ROOT / "notebooks" / f"{name}.ipynb", as_version=4)
+    sources = [c.source for c in nb.cells]
+    checks = sum(1 for s in sources if s.startswith("check("))
+    plots = [s for s in sources if any(w in s for w in PLOT_WORDS) and "check(" not in s]
+    cells = _cells(page)
+    assert len(cells) == len(sources), f"{name}: {len(cells)} cells shown, {len(sources)} in the file"
+    results = [r for c in cells for r in c["results"]]
+    assert len(results) == checks, f"{name}: {len(results)} check results for {checks} check cells"
+    for r in results:
+        assert verdict in r["text"], f"{name}: {r['text'][:200]}"
+        assert contrast(r["color"], r["background"]) >= 4.5, f"{name}: unreadable check message {r}"
+    for c in cells:
+        assert c["errors"] == 0, f"{name}: a cell shows an error: {c['source'][:80]!r}: {c['output'][:300]}"
+        assert "Traceback" not in c["output"], f"{name}: {c['output'][:300]}"
+    drawn = [c for c in cells if c["code"] and any(w in c["source"] for w in PLOT_WORDS)
+             and "check(" not in c["source"]]
+    assert len(drawn) == len(plots)
+    for c in drawn:
+        if "rpy_explorer" in c["source"]:
+            assert c["widgets"] > 0, f"{name}: the roll-pitch-yaw sliders do not render"
+        assert c["images"] > 0, f"{name}: no picture under {c['source'][:80]!r}"
+    assert not errors, f"{name}: the page logged JavaScript errors: {errors[:5]}"
+
+
+@pytest.mark.parametrize("theme, copy", [("JupyterLab Light", "source"), ("JupyterLab Dark", "practice")])
+def test_every_notebook_runs_in_the_browser(browser, practice, tmp_path, theme, copy):
+    folder = ROOT / "notebooks" if copy == "source" else practice
+    verdict = "Correct" if copy == "source" else "Not attempted"
+    before = _digest(folder)
+    lab = Lab(folder, tmp_path, theme)
+    shots = SHOTS / theme.split()[-1].lower()
+    shots.mkdir(parents=True, exist_ok=True)
+    try:
+        for name in NOTEBOOKS:
+            page, errors = _open(browser, lab, name)
+            try:
+                _run_all(page)
+                page.screenshot(path=str(shots / f"{copy}-{name}.png"))
+                _shoot_cells(page, shots / f"{copy}-{name}")
+                _check_notebook(page, name, verdict, errors)
+            finally:
+                page.close()
+    finally:
+        lab.close()
+    assert _digest(folder) == before, "running the notebooks in the browser changed them on disk"
+
+
+def test_a_wrong_answer_typed_in_the_practice_copy_is_named(browser, practice, tmp_path):
+    work = tmp_path / "work"
+    shutil.copytree(practice, work)
+    lab = Lab(work, tmp_path / "lab", "JupyterLab Light")
+    try:
+        page, errors = _open(browser, lab, "02-principal-rotations")
+        try:
+            editor = page.locator(".jp-CodeCell .jp-InputArea-editor").filter(has_text="R_x = ...")
+            editor.click()
+            page.keyboard.press("Control+a")
+            page.keyboard.type("R_x = S.rot_x().T")
+            _run_all(page)
+            page.locator(".orientlab-result").first.scroll_into_view_if_needed()
+            page.screenshot(path=str(SHOTS / "wrong-answer-02.png"))
+            texts = [r["text"] for c in _cells(page) for r in c["results"]]
+            assert any("Not yet" in t and "transpose" in t for t in texts), texts
+            assert not errors, errors
+        finally:
+            page.close()
+    finally:
+        lab.close()

@@ -1,0 +1,341 @@
+"""The checker as an adversarial class meets it: wrong answers that used to pass, right answers that
+used to be refused, answers that used to stop the kernel, and hidden grading inputs."""
+
+import os
+import signal
+import time
+
+import numpy as np
+import pytest
+import sympy as sp
+
+import orientlab as ol
+from orientlab import symbolic as S
+from orientlab.checker import REGISTRY, reset_attempts
+from orientlab.checker.core import judge
+from orientlab.checker.probes import read_answer
+from orientlab.checker.symbolic_judge import SAMPLE_POINTS, sample_points
+
+th = sp.Symbol("theta")
+t1, t2, t3 = sp.symbols("theta1 theta2 theta3")
+q0, q1, q2, q3 = sp.symbols("q0 q1 q2 q3")
+
+
+@pytest.fixture(autouse=True)
+def fresh_attempts():
+    reset_attempts()
+
+
+def status(exercise_id, answer):
+    return ol.check(exercise_id, answer).status
+
+
+# --- edges that are edges: a plausible wrong answer that fails only on each edge class ------
+
+def _rpy_lock_safe(R):
+    pitch = np.arctan2(-R[2, 0], np.hypot(R[0, 0], R[1, 0]))
+    if R[0, 0] == 0 and R[1, 0] == 0:
+        return [0.0, pitch, np.arctan2(-R[0, 1], R[1, 1])]
+    return [np.arctan2(R[2, 1], R[2, 2]), pitch, np.arctan2(R[1, 0], R[0, 0])]
+
+
+def _rpy_no_lock_branch(R):
+    return [np.arctan2(R[2, 1], R[2, 2]), -np.arcsin(np.clip(R[2, 0], -1, 1)),
+            np.arctan2(R[1, 0], R[0, 0])]
+
+
+def _axis_angle_good(R):
+    return ol.axis_angle_from_matrix(R)
+
+
+# (exercise, wrong answer, the only probe tag it fails on)
+EDGE_FAILURES = [
+    ("euler.rpy_from_matrix", _rpy_no_lock_branch, "exact lock"),
+    ("euler.rpy_from_matrix",
+     lambda R: ([0.0, -np.sign(R[2, 0]) * np.pi / 2, np.arctan2(-R[0, 1], R[1, 1])]
+                if abs(R[2, 0]) > 1 - 1e-6 else _rpy_lock_safe(R)), "near lock"),
+    ("axis_angle.from_matrix",
+     lambda R: (lambda a, t: (a * np.nan, t) if t == 0 else (a, t))(*_axis_angle_good(R)), "identity"),
+    ("axis_angle.from_matrix",
+     lambda R: (lambda a, t: (a, t) if t < np.pi - 1e-3 else (a, np.pi / 2))(*_axis_angle_good(R)), "pi"),
+    ("quaternion.multiply", lambda p, q: ol.quat_normalize(ol.quat_multiply(p, q)), "non-unit"),
+    ("axis_angle.rodrigues",
+     lambda a, t: ol.matrix_from_axis_angle(a, (t + np.pi) % (2 * np.pi) - np.pi if abs(t) <= np.pi
+                                            else np.clip(t, -np.pi, np.pi)), "beyond pi"),
+    ("quaternion.from_axis_angle",
+     lambda a, t: ol.quat_from_axis_angle(a, np.clip(t, -np.pi, np.pi)), "beyond pi"),
+    ("axis_angle.rodrigues", lambda a, t: ol.matrix_from_axis_angle(a, t if t != 0 else 1e-3), "identity"),
+    ("composition.normalize", lambda M: ol.project_to_so3(M) if not np.allclose(M, np.eye(3)) else
+     np.diag([1.0, 1, -1]), "identity"),
+]
+
+
+@pytest.mark.parametrize("exercise_id, answer, tag", EDGE_FAILURES,
+                         ids=[f"{e}-{t}" for e, _, t in EDGE_FAILURES])
+def test_a_wrong_answer_that_fails_only_on_one_edge_class_is_caught(exercise_id, answer, tag):
+    ex = REGISTRY[exercise_id]
+    probes = ex.all_probes()
+    assert any(tag in p.tags for p in probes), f"{exercise_id} has no {tag!r} probe"
+    r = ol.check(exercise_id, answer)
+    assert r.status == "incorrect", r.message
+    # and it is wrong on that class alone: on the other probes it agrees with the reference
+    others = [p for p in probes if tag not in p.tags]
+    from orientlab.checker.core import judge_records
+    records = read_answer(answer, "function", [p.args for p in others])["records"]
+    assert judge_records(ex, records, others).status == "correct"
+
+
+def test_exact_lock_probes_have_exact_entries():
+    probes = [p for p in REGISTRY["euler.rpy_from_matrix"].all_probes() if "exact lock" in p.tags]
+    exact = [p for p in probes if "float math" not in p.label]
+    assert len(exact) >= 4
+    for p in exact:
+        R = p.args[0]
+        assert R[0, 0] == 0 and R[1, 0] == 0 and R[2, 1] == 0 and R[2, 2] == 0 and abs(R[2, 0]) == 1
+        assert ol.is_rotation_matrix(R, atol=1e-12)
+
+
+def test_the_lecture_formula_without_a_lock_branch_is_named():
+    r = ol.check("euler.rpy_from_matrix", _rpy_no_lock_branch)
+    assert r.diagnosis == "no lock branch" and "atan2(0, 0)" in r.message
+
+
+def test_degrees_are_named_at_the_lock_too():
+    r = ol.check("euler.rpy_from_matrix", lambda R: np.rad2deg(_rpy_lock_safe(R)))
+    assert r.diagnosis == "degrees", r.message
+
+
+# --- correct answers in other containers and forms ----------------------------------------------
+
+def test_sympy_answers_in_any_container_are_read():
+    rpy = S.rot_z(t3) * S.rot_y(t2) * S.rot_x(t1)
+    objs = np.array(S.rot_z(t3)) @ np.array(S.rot_y(t2)) @ np.array(S.rot_x(t1))
+    for answer in [objs, sp.Array(rpy.tolist()), sp.SparseMatrix(rpy), sp.ImmutableSparseMatrix(rpy),
+                   rpy.tolist(), tuple(tuple(r) for r in rpy.tolist())]:
+        r = ol.check("euler.rpy_matrix", answer)
+        assert r.status == "correct", (type(answer).__name__, r.message)
+
+
+def test_complex_and_reciprocal_forms_are_read():
+    c = (sp.exp(sp.I * th) + sp.exp(-sp.I * th)) / 2
+    s = (sp.exp(sp.I * th) - sp.exp(-sp.I * th)) / (2 * sp.I)
+    assert status("principal.rot_x", sp.Matrix([[1, 0, 0], [0, c, -s], [0, s, c]])) == "correct"
+    e = sp.exp(sp.I * th)
+    assert status("principal.rot_x", sp.Matrix([[1, 0, 0], [0, sp.re(e), -sp.im(e)],
+                                                [0, sp.im(e), sp.re(e)]])) == "correct"
+    assert status("principal.rot_x", sp.Matrix([[1, 0, 0], [0, 1 / sp.sec(th), -1 / sp.csc(th)],
+                                                [0, 1 / sp.csc(th), 1 / sp.sec(th)]])) == "correct"
+
+
+def test_numeric_shapes_and_types_a_student_may_return():
+    def axis_column(R):
+        a, t = ol.axis_angle_from_matrix(R)
+        return a.reshape(3, 1), np.array([t])
+
+    def axis_row(R):
+        a, t = ol.axis_angle_from_matrix(R)
+        return a.reshape(1, 3), t
+
+    assert status("axis_angle.from_matrix", axis_column) == "correct"
+    assert status("axis_angle.from_matrix", axis_row) == "correct"
+    assert status("so3.reflection", np.array([[0.70710678, 0.70710678, 0],
+                                              [0.70710678, -0.70710678, 0], [0, 0, 1]])) == "correct"
+
+    def rodrigues_eig(axis, angle):           # complex arithmetic with a zero imaginary part
+        v = np.asarray(axis) / np.linalg.norm(axis)
+        K = ol.hat(v).astype(complex)
+        w, V = np.linalg.eig(K)
+        return (V @ np.diag(np.exp(angle * w)) @ np.linalg.inv(V))
+
+    assert status("axis_angle.rodrigues", rodrigues_eig) == "correct"
+
+
+def test_float32_is_named_as_precision():
+    r = ol.check("composition.compose", lambda A, B: (A.astype(np.float32) @ B.astype(np.float32)))
+    assert r.status == "incorrect" and r.diagnosis == "low precision"
+    assert "float32" in r.message
+
+
+# --- sympy: many points, non-smooth refused, proofs under a budget ---------------------------
+
+def test_sample_points_cover_the_domain():
+    ex = REGISTRY["principal.rot_x"]
+    pts = sample_points(ex)[:, 0]
+    assert len(pts) >= 64 == SAMPLE_POINTS
+    assert (np.abs(pts) < 0.6).sum() >= 10 and (np.abs(pts) > np.pi).sum() >= 10
+    assert (pts < 0).sum() >= 10
+    q = sample_points(REGISTRY["quaternion.to_matrix"])
+    angle = 2 * np.arccos(np.clip(np.abs(q[:, 0]), 0, 1))
+    assert (angle < np.radians(95)).sum() >= 20 and (angle < 0.3).sum() >= 5 and (q[:, 0] < 0).sum() >= 5
+    assert len(sample_points(ex, b"x" * 32)) == 2 * SAMPLE_POINTS
+
+
+@pytest.mark.parametrize("answer, word", [
+    (S.rot_x(th * sp.sign(th**2 - sp.Rational(1, 4))), "sign"),
+    (sp.Piecewise((S.rot_x(th)[1, 1], th > 0), (1, True)) * sp.eye(3), "Piecewise"),
+    (S.rot_x(sp.Abs(th)), "Abs"),
+    (sp.Matrix(3, 3, lambda i, j: sp.Max(th, 0) if i == j else 0), "Max"),
+])
+def test_non_smooth_answers_are_refused_with_a_message(answer, word):
+    r = ol.check("principal.rot_x", answer)
+    assert r.status == "invalid" and word in r.message and "smooth" in r.message
+
+
+def test_wrong_answers_that_agree_at_few_points_fail():
+    taylor_sin = sum((-1) ** k * th ** (2 * k + 1) / sp.factorial(2 * k + 1) for k in range(10))
+    taylor_cos = sum((-1) ** k * th ** (2 * k) / sp.factorial(2 * k) for k in range(10))
+    series = sp.Matrix([[1, 0, 0], [0, taylor_cos, -taylor_sin], [0, taylor_sin, taylor_cos]])
+    assert status("principal.rot_x", series) == "incorrect"
+    # a polynomial that vanishes at the first 12 public points
+    pts = sample_points(REGISTRY["principal.rot_x"])[:12, 0]
+    bump = sp.prod([th - float(p) for p in pts])
+    assert status("principal.rot_x", S.rot_x() + bump * sp.eye(3)) == "incorrect"
+
+
+def test_a_slow_to_prove_correct_answer_is_accepted_quickly():
+    extra = sp.sin(40 * th) - 2 * sp.sin(20 * th) * sp.cos(20 * th)
+    answer = S.rot_x() + extra * sp.ones(3, 3)
+    t = time.perf_counter()
+    r = ol.check("principal.rot_x", answer)
+    assert time.perf_counter() - t < 6      # proof budget 1.5 s + reading; never 10-50 s
+    assert r.status == "correct", r.message
+
+
+def test_a_huge_power_is_refused_not_computed():
+    huge = sp.Pow(10, 10**8, evaluate=False)
+    answer = sp.Matrix(3, 3, lambda i, j: huge if i == j == 0 else S.rot_x()[i, j])
+    t = time.perf_counter()
+    r = ol.check("principal.rot_x", answer)
+    assert time.perf_counter() - t < 3
+    assert r.status == "invalid" and "too large" in r.message
+
+
+def test_a_list_of_columns_is_told_it_is_read_as_rows():
+    cols = [list(S.rot_x()[:, j]) for j in range(3)]
+    r = ol.check("principal.rot_x", cols)
+    assert r.diagnosis == "transpose" and "row by row" in r.message
+
+
+# --- nothing an answer does stops the kernel ----------------------------------------------------
+
+class LoopingStr(Exception):
+    def __str__(self):
+        while True:
+            pass
+
+
+def _raise_looping(*a):
+    raise LoopingStr()
+
+
+class LoopingLen(list):
+    def __len__(self):
+        while True:
+            pass
+
+
+def _disable_timer(*a):
+    signal.setitimer(signal.ITIMER_REAL, 0)
+    while True:
+        pass
+
+
+def _keyboard(*a):
+    raise KeyboardInterrupt
+
+
+def _exit_process(*a):
+    os._exit(3)
+
+
+HOSTILE = [("looping __str__ on an exception", _raise_looping),
+           ("timer disabled, then a loop", _disable_timer),
+           ("KeyboardInterrupt", _keyboard),
+           ("os._exit", _exit_process),
+           ("nested list bomb", lambda *a: [[[[[]] * 20] * 20] * 20] * 20),
+           ("looping __len__", lambda *a: LoopingLen([1.0])),
+           ("huge allocation", lambda *a: np.ones((3, 3)) + 0 * len(bytearray(50_000_000)))]
+
+
+@pytest.mark.parametrize("name, func", HOSTILE, ids=[h[0] for h in HOSTILE])
+def test_hostile_functions_cost_only_their_exercise(name, func):
+    t = time.perf_counter()
+    r = ol.check("composition.compose", func)
+    assert time.perf_counter() - t < 5, name
+    assert r.score == 0 and r.status in ("incorrect", "invalid")
+    assert ol.check("composition.compose", lambda A, B: A @ B).status == "correct"
+
+
+def test_hostile_values_cannot_hang_reading():
+    class LoopingClass:
+        @property
+        def __class__(self):
+            while True:
+                pass
+
+    t = time.perf_counter()
+    for answer in (LoopingClass(), [[[[]] * 20] * 20] * 20):
+        assert ol.check("principal.rot_x", answer).score == 0
+        assert ol.check("intro.identity", answer).score == 0
+    assert time.perf_counter() - t < 12
+
+
+def test_an_unfinished_dependency_is_named():
+    def quat_mult(p, q):
+        return ...
+
+    def rotate_point(q, x):
+        p = quat_mult(quat_mult(q, np.r_[0.0, x]), q * [1, -1, -1, -1])
+        return p[1:]
+
+    r = ol.check("quaternion.rotate", rotate_point)
+    assert r.diagnosis == "unfinished dependency" and "`quat_mult`" in r.message
+
+
+def test_elementwise_point_product_is_named_despite_its_shape():
+    r = ol.check("composition.point", lambda R, x: R * x)
+    assert r.status == "incorrect" and r.diagnosis == "elementwise product"
+
+
+def test_value_answers_are_not_called_functions():
+    r = ol.check("intro.identity", 2 * np.eye(3))
+    assert "function" not in r.message
+    assert "np.eye" not in " ".join(REGISTRY["intro.identity"].hints)
+
+
+# --- hidden inputs ------------------------------------------------------------------------
+
+def test_a_lookup_table_of_public_outputs_fails_on_hidden_inputs():
+    ex = REGISTRY["composition.compose"]
+    table = {tuple(np.round(np.r_[a.ravel(), b.ravel()], 12)): a @ b for a, b in
+             (p.args for p in ex.all_probes())}
+
+    def lookup(A, B):
+        return table.get(tuple(np.round(np.r_[A.ravel(), B.ravel()], 12)), np.eye(3))
+
+    assert ol.check(ex.id, lookup).status == "correct"         # the public check is fooled
+    secret = b"0123456789abcdef0123456789abcdef"
+    probes = ex.all_probes(secret)
+    assert len(probes) > len(ex.all_probes())
+    item = read_answer(lookup, "function", [p.args for p in probes])
+    assert judge(ex, item, probes=probes, secret=secret).status == "incorrect"
+    honest = read_answer(lambda A, B: A @ B, "function", [p.args for p in probes])
+    r = judge(ex, honest, probes=probes, secret=secret)
+    assert r.status == "correct" and "hidden" in r.message
+
+
+def test_hidden_inputs_depend_on_the_secret_only():
+    ex = REGISTRY["euler.rpy_from_matrix"]
+    a = ex.all_probes(b"a" * 32)[-1].args[0]
+    b = ex.all_probes(b"b" * 32)[-1].args[0]
+    assert not np.allclose(a, b)
+    assert np.array_equal(a, ex.all_probes(b"a" * 32)[-1].args[0])
+
+
+def test_every_function_exercise_can_draw_hidden_inputs():
+    for ex in REGISTRY.values():
+        if ex.kind == "function":
+            assert ex.draw is not None, ex.id
+            hidden = [p for p in ex.all_probes(b"k" * 32) if "hidden" in p.tags]
+            refs = [ex.reference(*p.args) for p in hidden]
+            assert len(refs) >= 6
