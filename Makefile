@@ -42,6 +42,8 @@ lint: $(STAMP)
 	$(BIN)/ruff check orientlab tests bench
 
 unit: $(STAMP)
+	@command -v bwrap >/dev/null || echo "NOTE: bubblewrap is missing: tests/test_sandbox.py is SKIPPED and the \
+	grading tests run without the sandbox; install it with: sudo apt-get update && sudo apt-get install -y bubblewrap"
 	$(TEST_ENV) $(BIN)/python -m pytest --doctest-modules orientlab tests --ignore=tests/test_browser.py
 
 # Every source notebook runs with every check correct; the release runs with every check

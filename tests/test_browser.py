@@ -19,6 +19,7 @@ import os
 import re
 import secrets
 import shutil
+import signal
 import socket
 import subprocess
 import time
@@ -101,8 +102,24 @@ class Lab:
             os.killpg(self.proc.pid, 9)
 
 
+#: Seconds one browser test may take before it fails instead of waiting forever.
+WATCHDOG = 600
+
+
+@pytest.fixture(autouse=True)
+def watchdog():
+    def expire(signum, frame):
+        raise TimeoutError(f"the browser test took longer than {WATCHDOG} s")
+    previous = signal.signal(signal.SIGALRM, expire)
+    signal.alarm(WATCHDOG)
+    yield
+    signal.alarm(0)
+    signal.signal(signal.SIGALRM, previous)
+
+
 @pytest.fixture(scope="module")
 def browser():
+    log("launch", CHROMIUM)
     with sync_api.sync_playwright() as p:
         b = p.chromium.launch(executable_path=CHROMIUM, headless=True, args=[
             "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
@@ -119,23 +136,47 @@ def practice(tmp_path_factory):
     return out
 
 
+def log(*words):
+    """One line in build/browser/progress.log: where a run is, for a person watching it."""
+    SHOTS.mkdir(parents=True, exist_ok=True)
+    with open(SHOTS / "progress.log", "a") as f:
+        print(time.strftime("%H:%M:%S"), *words, file=f, flush=True)
+
+
 def _open(browser, lab: Lab, name: str):
+    log("open", lab.folder.name, name)
     page = browser.new_page(viewport={"width": 1280, "height": 900})
+    page.set_default_timeout(60_000)
     errors: list[str] = []
     page.on("pageerror", lambda exc: errors.append(f"pageerror: {exc}"))
     page.on("console", lambda m: errors.append(f"console: {m.text}") if m.type == "error" else None)
     page.goto(lab.url(name))
+    log("  loaded")
     page.wait_for_selector(".jp-Notebook .jp-Cell", timeout=60_000)
+    log("  cells shown")
     page.wait_for_function(
         "() => { const s = document.querySelector('.jp-Notebook-ExecutionIndicator');"
-        " return s && s.getAttribute('data-status') === 'idle'; }", timeout=60_000)
+        " return s && s.getAttribute('data-status') === 'idle'; }", timeout=60_000, polling=250)
+    log("  kernel idle")
     return page, errors
 
 
 def _run_all(page):
-    page.get_by_role("menuitem", name="Run", exact=True).click()
-    page.get_by_role("menuitem", name=re.compile(r"^Run All Cells")).click()
+    """Run > Run All Cells, as a student does; clicked again if the first click did not start
+    the run (right after a kernel start the menu can act before the session is wired up)."""
+    for attempt in range(3):
+        page.get_by_role("menuitem", name="Run", exact=True).click()
+        page.get_by_role("menuitem", name=re.compile(r"^Run All Cells")).click()
+        log("  run all" + (f" (click {attempt + 1})" if attempt else ""))
+        try:
+            page.wait_for_function(
+                "() => [...document.querySelectorAll('.jp-CodeCell .jp-InputPrompt')]"
+                ".some(p => /\\[(\\*|\\d+)\\]/.test(p.textContent))", timeout=15_000, polling=250)
+            break
+        except sync_api.TimeoutError:
+            page.keyboard.press("Escape")
     _wait_idle(page)
+    log("  done")
 
 
 def _wait_idle(page, timeout=240_000):
@@ -145,7 +186,7 @@ def _wait_idle(page, timeout=240_000):
             const ind = document.querySelector('.jp-Notebook-ExecutionIndicator');
             return prompts.length > 0 && prompts.every(p => /\\[\\d+\\]/.test(p.textContent))
                 && ind && ind.getAttribute('data-status') === 'idle';
-        }""", timeout=timeout)
+        }""", timeout=timeout, polling=250)
     page.wait_for_timeout(500)
 
 
@@ -219,6 +260,7 @@ def test_every_notebook_runs_in_the_browser(browser, practice, tmp_path, theme, 
     folder = ROOT / "notebooks" if copy == "source" else practice
     verdict = "Correct" if copy == "source" else "Not attempted"
     before = _digest(folder)
+    log("start JupyterLab on", folder, theme)
     lab = Lab(folder, tmp_path, theme)
     shots = SHOTS / theme.split()[-1].lower()
     shots.mkdir(parents=True, exist_ok=True)

@@ -14,11 +14,11 @@ def test_grade_flags_reach_main(monkeypatch):
                         {"graded": 0, "skipped": 0, "problems": 0})
     rc = cli.main(["grade", "subs", "--db", "x.sqlite", "--csv", "x.csv", "--feedback", "fb",
                    "--gradescope", "r.json", "--jobs", "3", "--cell-timeout", "5", "--timeout", "50",
-                   "--memory", "999", "--force", "--secret", "s.key"])
+                   "--memory", "999", "--force", "--secret", "s.key", "--no-sandbox"])
     assert rc == 0
     assert seen == {"submissions": "subs", "db": "x.sqlite", "csv": "x.csv", "feedback": "fb",
                     "gradescope": "r.json", "jobs": 3, "cell_timeout": 5.0, "timeout": 50.0,
-                    "memory": 999, "force": True, "secret": "s.key"}
+                    "memory": 999, "force": True, "secret": "s.key", "sandbox": False}
 
 
 def test_grade_defaults_are_the_library_defaults(monkeypatch):

@@ -14,6 +14,10 @@ import pytest
 
 from orientlab.checker import REGISTRY
 from orientlab.grading import grade, release
+from orientlab.grading.sandbox import bwrap
+
+if bwrap() is None:     # `make test` says so; tests/test_sandbox.py is skipped then
+    grade.main.__kwdefaults__["sandbox"] = False
 
 NOTEBOOKS = Path(__file__).resolve().parents[1] / "notebooks"
 ALL = sorted(p.stem for p in NOTEBOOKS.glob("*.ipynb"))
@@ -317,7 +321,7 @@ def test_interrupted_run_leaves_consistent_db_and_next_run_finishes(tmp_path, mo
         (subs / s).mkdir(parents=True)
     calls = []
 
-    def fake(student, notebook, path, sha256, options):
+    def fake(student, notebook, path, sha256, options, *rest):
         if len(calls) == 5:
             raise KeyboardInterrupt
         calls.append((student, notebook))
@@ -344,7 +348,7 @@ def test_interrupted_run_leaves_consistent_db_and_next_run_finishes(tmp_path, mo
     assert conn.execute("SELECT count(*) FROM submissions").fetchone() == (3 * len(ALL),)
 
 
-def _finish(student, notebook, path, sha256, options):
+def _finish(student, notebook, path, sha256, options, *rest):
     return {"student": student, "notebook": notebook, "path": path, "sha256": None, "seconds": 0,
             "status": "missing", "reason": "missing notebook", "results": []}
 
@@ -405,3 +409,44 @@ def test_kernels_use_the_graders_python_whatever_kernelspecs_exist(tmp_path, mon
     conn = sqlite3.connect(tmp_path / "g.sqlite")
     assert conn.execute("SELECT status FROM results WHERE exercise = 'principal.rot_x'").fetchone() == (
         "correct",)
+
+
+SLOW_TO_PROVE = ("R_x = S.rot_x() + (sp.sin(40 * S.theta) - 2 * sp.sin(20 * S.theta) * sp.cos(20 * S.theta))"
+                 " * sp.ones(3, 3)")
+
+LOOKUP_INVERSE = '''
+import numpy as np
+from orientlab.checker import REGISTRY
+_table = {np.round(p.args[0], 12).tobytes(): p.args[0].T for p in REGISTRY["summary.inverse"].all_probes()}
+def inverse(R_ab):
+    return _table.get(np.round(R_ab, 12).tobytes(), np.eye(3))
+'''
+
+
+def test_a_hostile_but_correct_answer_and_a_lookup_table_in_a_class_of_three(tmp_path):
+    """The notebook says "Correct" for both; the grader grades all three, writes the CSV and exits
+    normally; the slow proof gets its point, the lookup table fails on the hidden inputs."""
+    subs = tmp_path / "s"
+    for student in ("a-honest", "b-slowproof", "c-lookup"):
+        (subs / student).mkdir(parents=True)
+    nbformat.write(source("02-principal-rotations"), subs / "a-honest" / "02-principal-rotations.ipynb")
+    nbformat.write(source("07-comparison"), subs / "a-honest" / "07-comparison.ipynb")
+    nbformat.write(replace_answer(source("02-principal-rotations"), "R_x", SLOW_TO_PROVE),
+                   subs / "b-slowproof" / "02-principal-rotations.ipynb")
+    nbformat.write(replace_answer(source("07-comparison"), "inverse", LOOKUP_INVERSE),
+                   subs / "c-lookup" / "07-comparison.ipynb")
+    from orientlab.grading import cli
+    rc = cli.main(["grade", str(subs), "--db", str(tmp_path / "g.sqlite"), "--csv", str(tmp_path / "g.csv"),
+                   "--feedback", str(tmp_path / "fb"), "--cell-timeout", str(CELL_TIMEOUT),
+                   "--timeout", "60", "--secret", str(tmp_path / "course.secret")])
+    assert rc == 0
+    rows = {r["student"]: r for r in csv.DictReader((tmp_path / "g.csv").open())}
+    assert set(rows) == {"a-honest", "b-slowproof", "c-lookup"}
+    assert rows["a-honest"]["principal.rot_x"] == "1" and rows["a-honest"]["summary.inverse"] == "1"
+    assert rows["b-slowproof"]["principal.rot_x"] == "1"
+    assert rows["c-lookup"]["summary.inverse"] == "0"
+    conn = sqlite3.connect(tmp_path / "g.sqlite")
+    (message,) = conn.execute("SELECT r.message FROM results r JOIN submissions s ON r.submission_id = s.id "
+                              "WHERE s.student = 'c-lookup' AND r.exercise = 'summary.inverse'").fetchone()
+    assert "hidden grading input" in message
+    assert (tmp_path / "course.secret").stat().st_mode & 0o777 == 0o600

@@ -233,8 +233,8 @@ def judge_records(ex: Exercise, records: list, probes=None, attempt: int = 0) ->
                                        for o, ref in zip(outputs, refs, strict=True)):
             notes.append(ex.notes_if_negated)
         hidden = sum("hidden" in p.tags for p in probes)
-        text = "Correct." if ex.kind == "value" else (
-            f"Correct on all {len(probes)} test inputs, including the edge cases"
+        text = "This is the matrix asked for." if ex.kind == "value" else (
+            f"Right on all {len(probes)} test inputs, including the edge cases"
             + (f" and {hidden} hidden grading inputs." if hidden else "."))
         return result(ex, "correct", text, notes=notes)
     wrong = [not s for s in same]

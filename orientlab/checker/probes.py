@@ -91,23 +91,34 @@ def _child(gen, write_fd):
         os._exit(code)
 
 
+def _run_here(gen, seconds):
+    """The fallback of :func:`run_isolated`: in this process, with a signal timer."""
+    values = []
+    try:
+        with time_limit(seconds):
+            values.extend(gen())
+    except CallTimeout:
+        return values, "timeout"
+    return values, "done"
+
+
 def run_isolated(gen, seconds: float) -> tuple[list, str]:
     """Run the generator function ``gen`` in a forked child; collect what it yields in time.
 
     Returns ``(values, end)``: the JSON-able values yielded before the end, and ``end`` one of
     ``"done"``, ``"timeout"`` (killed at the deadline) or ``"died"`` (the child ended without
-    finishing: ``os._exit``, a signal, memory).  Without ``fork`` the generator runs here.
+    finishing: ``os._exit``, a signal, memory).  Without ``fork`` (or when no process can be
+    forked) the generator runs here, under a signal timer.
     """
     if not hasattr(os, "fork"):
-        values = []
-        try:
-            with time_limit(seconds):
-                values.extend(gen())
-        except CallTimeout:
-            return values, "timeout"
-        return values, "done"
+        return _run_here(gen, seconds)
     read_fd, write_fd = os.pipe()
-    pid = os.fork()
+    try:
+        pid = os.fork()
+    except OSError:                     # no process to be had (a process limit): run it here
+        os.close(read_fd)
+        os.close(write_fd)
+        return _run_here(gen, seconds)
     if pid == 0:                                      # pragma: no cover - the child
         os.close(read_fd)
         _child(gen, write_fd)

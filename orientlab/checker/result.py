@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import html
+import re
 from dataclasses import dataclass, field
 
 STATUSES = ("correct", "incorrect", "not-attempted", "invalid")
@@ -13,6 +14,11 @@ _STYLE = {
     "not-attempted": ("#f1f3f5", "#495057", "\u25cb Not attempted"),
     "invalid": ("#fff4e5", "#a15c00", "? Cannot read the answer"),
 }
+
+
+def _inline_code(text: str) -> str:
+    """HTML of a message: escaped, with `code` spans shown as code instead of literal backticks."""
+    return re.sub(r"`([^`]+)`", r"<code>\1</code>", html.escape(text))
 
 
 @dataclass(frozen=True)
@@ -61,7 +67,7 @@ class Result:
 
     def _repr_html_(self) -> str:
         bg, fg, head = _STYLE[self.status]
-        body = "".join(f"<p style='margin:0.3em 0'>{html.escape(line)}</p>"
+        body = "".join(f"<p style='margin:0.3em 0'>{_inline_code(line)}</p>"
                        for line in (self.message, *self.notes) if line)
         return (
             f"<div class='orientlab-result' role='status' style='background:{bg};color:#1a1a1a;"

@@ -188,7 +188,7 @@ def judge_tree(ex, tree, attempt=0, from_list=False, secret=None):
             f"Equal to the reference at {len(points)} points spread over all angles; sympy could "
             f"not prove the difference 0 within {PROOF_SECONDS:g} s, so the form is unusual but "
             "the values agree.",)
-        return result(ex, "correct", f"Correct: your matrix equals the reference{extra}.", notes=notes)
+        return result(ex, "correct", f"Your matrix equals the reference{extra}.", notes=notes)
     for i, diag in enumerate(ex.diagnoses):
         if _close(vals, known[i]):
             message = diag.message

@@ -61,6 +61,9 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--memory", type=int, default=d["memory"], metavar="MB",
                    help=f"memory limit of each kernel in MB (default: {d['memory']}; 0 = none)")
     g.add_argument("--force", action="store_true", help="re-grade submissions whose hash is unchanged")
+    g.add_argument("--no-sandbox", dest="sandbox", action="store_false",
+                   help="run the kernels without bubblewrap (they then run as you, with your files "
+                        "and the network: only for trusted notebooks)")
     g.add_argument("--secret", default=d["secret"], metavar="FILE",
                    help=f"course secret, the seed of the hidden grading inputs; made if missing "
                         f"(default: {d['secret']}; keep it, never publish it)")
@@ -77,7 +80,8 @@ def main(argv=None) -> int:
             summary = grade.main(submissions=args.submissions, db=args.db, csv=args.csv,
                                  feedback=args.feedback, gradescope=args.gradescope, jobs=args.jobs,
                                  cell_timeout=args.cell_timeout, timeout=args.timeout,
-                                 memory=args.memory, force=args.force, secret=args.secret)
+                                 memory=args.memory, force=args.force, secret=args.secret,
+                                 sandbox=args.sandbox)
             print(f"graded {summary['graded']} notebooks ({summary['skipped']} unchanged, skipped; "
                   f"{summary['problems']} with problems); gradebook {args.db}, CSV {args.csv}")
     except (release.ReleaseError, grade.GradingError) as exc:

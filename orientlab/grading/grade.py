@@ -9,14 +9,14 @@ exports of the gradebook, each written atomically.
 
 from __future__ import annotations
 
-import csv
 import hashlib
-import io
-import json
 import multiprocessing
+import os
+import subprocess
 import sys
 import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures.process import BrokenProcessPool
 from pathlib import Path
 
 import nbformat
@@ -26,8 +26,9 @@ from ..checker.exercises import REGISTRY
 from ..checker.probes import CallTimeout, time_limit
 from ..checker.result import Result
 from . import gradebook
-from .kernel import notebook_exercises, run_notebook
-from .release import write_atomic
+from .exports import export_csv, export_feedback, export_gradescope, printable
+from .kernel import notebook_exercises, read_regular, run_notebook
+from .sandbox import INSTALL_HINT, bwrap
 from .secret import DEFAULT_SECRET, SecretError, load_or_create
 
 DEFAULTS = {
@@ -41,7 +42,14 @@ DEFAULTS = {
     "memory": 2048,
     "force": False,
     "secret": DEFAULT_SECRET,
+    "sandbox": True,
 }
+
+#: Largest submitted notebook read (bytes).
+MAX_NOTEBOOK_BYTES = 20 * 1024 * 1024
+#: Statuses that a re-run grades again even when the file is unchanged (the grader failed, not
+#: the student).
+RETRY = ("error",)
 
 #: Seconds the grader spends judging one exercise (sympy proofs of hostile expressions).
 JUDGE_SECONDS = 30
@@ -54,10 +62,6 @@ class GradingError(RuntimeError):
 def notebooks() -> list[str]:
     """The notebooks that have exercises, in order."""
     return sorted({ex.notebook for ex in REGISTRY.values()})
-
-
-def _sha256(path: Path) -> str:
-    return hashlib.sha256(path.read_bytes()).hexdigest()
 
 
 def _zero(ex, status: str, message: str) -> dict:
@@ -81,35 +85,41 @@ def judge_payload(exercises, payload: dict | None, reason: str, secret: bytes | 
         try:
             with time_limit(JUDGE_SECONDS):
                 result = judge(ex, item, probes=ex.all_probes(secret), secret=secret).to_dict()
-        except (Exception, CallTimeout) as exc:  # noqa: BLE001 - costs only this exercise
+        except (Exception, CallTimeout) as exc:  # noqa: BLE001, B030 - costs only this exercise
             result = _zero(ex, "invalid", f"The answer could not be judged ({type(exc).__name__}).")
         out.append(result)
     return out
 
 
 def grade_notebook(student: str, notebook: str, path: str | None, sha256: str | None,
-                   options: dict) -> dict:
-    """Grade one student's notebook (``sha256`` of its file); never raises.  Returns the record."""
+                   options: dict, data: bytes | None = None, problem: str | None = None) -> dict:
+    """Grade one student's notebook (``data``: its bytes as read once, ``sha256`` their hash;
+    ``problem``: why it could not be read); never raises.  Returns the record."""
     exercises = notebook_exercises(notebook)
     base = {"student": student, "notebook": notebook, "path": path, "sha256": sha256, "seconds": None}
-    if path is None:
+    if problem is not None:
+        return {**base, "status": "invalid-file", "reason": f"not graded: the file is {problem}",
+                "results": [_zero(ex, "invalid", f"The notebook was not graded: the file is {problem}.")
+                            for ex in exercises]}
+    if path is None or data is None:
         return {**base, "status": "missing", "reason": "missing notebook",
                 "results": [_zero(ex, "not-attempted", "The notebook was not submitted.")
                             for ex in exercises]}
-    p = Path(path)
     try:
-        nbformat.read(p, as_version=4)
+        nb = nbformat.reads(data.decode("utf-8"), as_version=4)
     except Exception as exc:  # noqa: BLE001 - any unreadable file
         text = str(exc).splitlines()[0][:200] if str(exc) else type(exc).__name__
-        return {**base, "status": "invalid-file", "reason": f"not a valid notebook ({text})",
+        return {**base, "status": "invalid-file", "reason": f"not a valid notebook ({printable(text)})",
                 "results": [_zero(ex, "invalid", "The notebook file could not be read.")
                             for ex in exercises]}
     try:
-        report = run_notebook(p, exercises, cell_timeout=options["cell_timeout"],
+        report = run_notebook(nb, Path(path).parent, exercises, cell_timeout=options["cell_timeout"],
                               timeout=options["timeout"], memory_mb=options["memory"],
-                              secret=options.get("secret"))
+                              secret=options.get("secret"), sandboxed=options.get("sandbox", False),
+                              notebook_name=notebook)
     except Exception as exc:  # noqa: BLE001 - the grader must go on
-        return {**base, "status": "error", "reason": f"could not run ({type(exc).__name__}: {exc})"[:300],
+        return {**base, "status": "error",
+                "reason": printable(f"could not run ({type(exc).__name__}: {exc})", 300),
                 "results": [_zero(ex, "invalid", "Not graded: the notebook could not be run.")
                             for ex in exercises]}
     reason = "; ".join(dict.fromkeys(report.reasons))
@@ -119,14 +129,40 @@ def grade_notebook(student: str, notebook: str, path: str | None, sha256: str | 
             "seconds": round(report.seconds, 2)}
 
 
-def collect(submissions: Path) -> list[tuple[str, str, str | None]]:
-    """(student, notebook, path or None) for every student folder and every graded notebook."""
+def collect(submissions: Path) -> list[tuple[str, str, str | None, str | None]]:
+    """(student, notebook, path or None, problem or None) for every student folder and notebook.
+
+    Nothing is followed: a student folder or a notebook that is a symlink, or not a regular file,
+    is recorded with the problem (it costs only itself)."""
     tasks = []
-    for folder in sorted(p for p in submissions.iterdir() if p.is_dir() and not p.name.startswith(".")):
+    for entry in sorted(os.scandir(submissions), key=lambda e: e.name):
+        if entry.name.startswith("."):
+            continue
+        if entry.is_symlink():
+            for name in notebooks():
+                tasks.append((entry.name, name, None, "in a folder that is a symlink"))
+            continue
+        if not entry.is_dir(follow_symlinks=False):
+            continue
         for name in notebooks():
-            path = folder / f"{name}.ipynb"
-            tasks.append((folder.name, name, str(path) if path.is_file() else None))
+            path = Path(entry.path) / f"{name}.ipynb"
+            if os.path.lexists(path):
+                tasks.append((entry.name, name, str(path), None))
+            else:
+                tasks.append((entry.name, name, None, None))
     return tasks
+
+
+def _read_submission(path: str | None, problem: str | None):
+    """(data, sha256, problem): the file read once, the hash of what was read."""
+    if path is None:
+        return None, ("unreadable:" + problem if problem else None), problem
+    try:
+        data = read_regular(Path(path), MAX_NOTEBOOK_BYTES)
+    except OSError as exc:
+        why = str(exc) or "unreadable"
+        return None, "unreadable:" + why, why
+    return data, hashlib.sha256(data).hexdigest(), None
 
 
 class Progress:
@@ -153,76 +189,6 @@ class Progress:
         self.stream.flush()
 
 
-def export_csv(conn, path: Path) -> None:
-    """One row per student: id, one column per exercise, total, max, notes."""
-    ids = list(REGISTRY)
-    maxima = {ex.id: float(ex.points) for ex in REGISTRY.values()}
-    buf = io.StringIO()
-    w = csv.writer(buf)
-    w.writerow(["student", *ids, "total", "max", "notes"])
-    for student, by_ex in gradebook.scores(conn).items():
-        notes = [f"{s['notebook']}: {s['reason']}" for s in gradebook.submissions(conn, student)
-                 if s["reason"]]
-        row = [by_ex.get(i, 0.0) for i in ids]
-        w.writerow([student, *[f"{v:g}" for v in row], f"{sum(row):g}", f"{sum(maxima.values()):g}",
-                    "; ".join(notes)])
-    write_atomic(path, buf.getvalue())
-
-
-def _printable(text: str, limit: int = 1000) -> str:
-    """One line of text without control characters (messages may quote a student's exception)."""
-    clean = "".join(ch if ch.isprintable() else " " for ch in str(text))
-    return " ".join(clean.split())[:limit]
-
-
-_ICON = {"correct": "✔", "incorrect": "✘", "not-attempted": "○", "invalid": "?"}
-
-
-def feedback_markdown(conn, student: str) -> str:
-    """The student's feedback: each exercise's status and the checker's message."""
-    subs = gradebook.submissions(conn, student)
-    total = maximum = 0.0
-    lines = [f"# Feedback for {student}", ""]
-    for s in subs:
-        lines.append(f"## {s['notebook']}")
-        if s["reason"]:
-            lines.append(f"*Note: {s['reason']}.*")
-        lines.append("")
-        for r in gradebook.results(conn, s["id"]):
-            total += r["score"]
-            maximum += r["max_score"]
-            msg = _printable(r["message"])
-            lines.append(f"- {_ICON.get(r['status'], '?')} **{r['exercise_id']}** "
-                         f"({r['score']:g}/{r['max_score']:g}, {r['status']}): {msg}")
-        lines.append("")
-    lines.insert(2, f"**Total: {total:g} / {maximum:g}**\n")
-    return "\n".join(lines)
-
-
-def export_feedback(conn, folder: Path) -> None:
-    for student in gradebook.students(conn):
-        write_atomic(folder / f"{student}.md", feedback_markdown(conn, student))
-
-
-def gradescope_results(conn, student: str) -> dict:
-    tests, total = [], 0.0
-    for s in gradebook.submissions(conn, student):
-        for r in gradebook.results(conn, s["id"]):
-            total += r["score"]
-            tests.append({"name": r["exercise_id"], "score": r["score"], "max_score": r["max_score"],
-                          "output": r["message"],
-                          "status": "passed" if r["status"] == "correct" else "failed"})
-    return {"score": total, "tests": tests}
-
-
-def export_gradescope(conn, path: Path) -> None:
-    """Gradescope's results.json: the format itself for one student, keyed by student for several."""
-    studs = gradebook.students(conn)
-    data = gradescope_results(conn, studs[0]) if len(studs) == 1 else {
-        s: gradescope_results(conn, s) for s in studs}
-    write_atomic(path, json.dumps(data, indent=1))
-
-
 def _check_writable(path: Path, what: str) -> None:
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
@@ -233,11 +199,30 @@ def _check_writable(path: Path, what: str) -> None:
         raise GradingError(f"cannot write the {what} at {path}: {exc.strerror or exc}") from None
 
 
+def _sandbox_check(sandbox: bool) -> None:
+    if not sandbox:
+        print("orientlab grade: --no-sandbox: the kernels run as you, with your files and the "
+              "network; a submission can read, change or delete anything you can (README, threat model)",
+              file=sys.stderr)
+        return
+    exe = bwrap()
+    if exe is None:
+        raise GradingError("bubblewrap (bwrap) is needed to sandbox the grading kernels and is not "
+                           f"installed; install it with: {INSTALL_HINT} (or pass --no-sandbox to "
+                           "grade without a sandbox)")
+    probe = subprocess.run([exe, "--unshare-all", "--ro-bind", "/", "/", "true"], capture_output=True,
+                           text=True)
+    if probe.returncode != 0:
+        raise GradingError("bubblewrap cannot create a sandbox here "
+                           f"({printable(probe.stderr, 200) or 'exit ' + str(probe.returncode)}); "
+                           "pass --no-sandbox to grade without one")
+
+
 def main(*, submissions, db=DEFAULTS["db"], csv=DEFAULTS["csv"], feedback=DEFAULTS["feedback"],
          gradescope=DEFAULTS["gradescope"], jobs=DEFAULTS["jobs"],
          cell_timeout=DEFAULTS["cell_timeout"], timeout=DEFAULTS["timeout"],
          memory=DEFAULTS["memory"], force=DEFAULTS["force"], secret=DEFAULTS["secret"],
-         progress_stream=None) -> dict:
+         sandbox=DEFAULTS["sandbox"], progress_stream=None) -> dict:
     """Grade a folder of submissions; returns a summary dict.  Raises GradingError."""
     sub = Path(submissions)
     if not sub.is_dir():
@@ -248,6 +233,7 @@ def main(*, submissions, db=DEFAULTS["db"], csv=DEFAULTS["csv"], feedback=DEFAUL
         raise GradingError("--cell-timeout and --timeout must be positive (seconds)")
     if memory and int(memory) < 256:
         raise GradingError(f"--memory {memory} MB is too small to start a kernel (at least 256)")
+    _sandbox_check(bool(sandbox))
     outputs = [(Path(db), "gradebook"), (Path(csv), "CSV")]
     if gradescope:
         outputs.append((Path(gradescope), "Gradescope results"))
@@ -267,15 +253,15 @@ def main(*, submissions, db=DEFAULTS["db"], csv=DEFAULTS["csv"], feedback=DEFAUL
         print(f"orientlab grade: made a new course secret in {secret} (the seed of the hidden "
               "grading inputs): keep it, never publish it", file=sys.stderr)
     options = {"cell_timeout": float(cell_timeout), "timeout": float(timeout), "memory": int(memory or 0),
-               "secret": key}
+               "secret": key, "sandbox": bool(sandbox)}
     tasks, skipped = [], 0
-    for student, notebook, path in collect(sub):
-        digest = _sha256(Path(path)) if path else None
+    for student, notebook, path, problem in collect(sub):
+        data, digest, problem = _read_submission(path, problem)
         stored = gradebook.graded_hash(conn, student, notebook)
-        if not force and stored is not None and stored[0] == digest:   # unchanged (or still missing)
-            skipped += 1
+        if not force and stored is not None and stored[0] == digest and stored[1] not in RETRY:
+            skipped += 1                                    # unchanged (or still missing)
             continue
-        tasks.append((student, notebook, path, digest))
+        tasks.append((student, notebook, path, digest, options, data, problem))
     bar = Progress(len(tasks), progress_stream)
     problems = 0
 
@@ -290,21 +276,9 @@ def main(*, submissions, db=DEFAULTS["db"], csv=DEFAULTS["csv"], feedback=DEFAUL
 
     if int(jobs) == 1 or len(tasks) <= 1:
         for t in tasks:
-            store(grade_notebook(*t, options))
+            store(grade_notebook(*t))
     else:
-        ctx = multiprocessing.get_context("spawn")
-        with ProcessPoolExecutor(max_workers=int(jobs), mp_context=ctx) as pool:
-            futures = {pool.submit(grade_notebook, *t, options): t for t in tasks}
-            for fut in as_completed(futures):
-                try:
-                    rec = fut.result()
-                except Exception as exc:  # noqa: BLE001 - a worker crashed: record, go on
-                    student, notebook, path, digest = futures[fut]
-                    rec = {"student": student, "notebook": notebook, "path": path, "sha256": digest,
-                           "seconds": None, "status": "error", "reason": f"grader worker failed ({exc})",
-                           "results": [_zero(ex, "invalid", "Not graded: the grader failed.")
-                                       for ex in notebook_exercises(notebook)]}
-                store(rec)
+        _grade_in_pool(tasks, int(jobs), store)
     export_csv(conn, Path(csv))
     if feedback:
         export_feedback(conn, Path(feedback))
@@ -312,3 +286,38 @@ def main(*, submissions, db=DEFAULTS["db"], csv=DEFAULTS["csv"], feedback=DEFAUL
         export_gradescope(conn, Path(gradescope))
     conn.close()
     return {"graded": len(tasks), "skipped": skipped, "problems": problems}
+
+
+def _failed_record(task, why):
+    student, notebook, path, digest = task[:4]
+    return {"student": student, "notebook": notebook, "path": path, "sha256": digest, "seconds": None,
+            "status": "error", "reason": printable(why, 300),
+            "results": [_zero(ex, "invalid", "Not graded: the grader failed; the next run retries it.")
+                        for ex in notebook_exercises(notebook)]}
+
+
+def _grade_in_pool(tasks, jobs, store, attempts=2):
+    """Grade in worker processes; a pool whose worker died is replaced and its unfinished
+    notebooks re-queued (each at most ``attempts`` times, then recorded as an error to retry)."""
+    ctx = multiprocessing.get_context("spawn")
+    tries = {i: 0 for i in range(len(tasks))}
+    todo = list(range(len(tasks)))
+    while todo:
+        broken = []
+        with ProcessPoolExecutor(max_workers=jobs, mp_context=ctx) as pool:
+            futures = {pool.submit(grade_notebook, *tasks[i]): i for i in todo}
+            for fut in as_completed(futures):
+                i = futures[fut]
+                try:
+                    store(fut.result())
+                except BrokenProcessPool:
+                    broken.append(i)
+                except Exception as exc:  # noqa: BLE001 - a worker failed: record, go on
+                    store(_failed_record(tasks[i], f"grader worker failed ({exc})"))
+        todo = []
+        for i in broken:
+            tries[i] += 1
+            if tries[i] >= attempts:
+                store(_failed_record(tasks[i], "the grader's worker process died"))
+            else:
+                todo.append(i)

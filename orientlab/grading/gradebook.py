@@ -50,8 +50,9 @@ def connect(path) -> sqlite3.Connection:
 
 
 def graded_hash(conn, student: str, notebook: str) -> tuple | None:
-    """``(sha256,)`` of the stored submission (``(None,)`` if it was missing), None if never graded."""
-    return conn.execute("SELECT sha256 FROM submissions WHERE student = ? AND notebook = ?",
+    """``(sha256, status)`` of the stored submission (sha256 None if it was missing), None if never
+    graded."""
+    return conn.execute("SELECT sha256, status FROM submissions WHERE student = ? AND notebook = ?",
                         (student, notebook)).fetchone()
 
 

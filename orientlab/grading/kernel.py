@@ -17,6 +17,7 @@ import json
 import os
 import secrets
 import shutil
+import stat
 import subprocess
 import sys
 import tempfile
@@ -35,6 +36,8 @@ from traitlets import default
 from ..checker import coerce as _coerce
 from ..checker import probes as _probes
 from ..checker.exercises import REGISTRY, Exercise
+from .cgroup import KernelGroup
+from .sandbox import MAX_PROCESSES, sandbox_argv
 
 #: Largest file a kernel may write (bytes): a submission cannot fill the disk with one file.
 MAX_FILE_BYTES = 512 * 1024 * 1024
@@ -107,9 +110,20 @@ class _ThisPython(KernelSpecManager):
 
 
 class _GraderKernelManager(AsyncKernelManager):
+    #: Set per session for a sandboxed kernel: (scratch folder, socket folder, memory MB).
+    sandbox_spec = None
+
     @default("kernel_spec_manager")
     def _kernel_spec_manager_default(self):
         return _ThisPython(data_dir=self.data_dir)
+
+    def format_kernel_cmd(self, extra_arguments=None):
+        cmd = super().format_kernel_cmd(extra_arguments)
+        if self.sandbox_spec is None:
+            return cmd
+        scratch, sockets, memory_mb = self.sandbox_spec
+        return sandbox_argv(cmd, scratch=scratch, sockets=sockets, memory_mb=memory_mb,
+                            file_bytes=MAX_FILE_BYTES)
 
 
 class _QuietClient(NotebookClient):
@@ -165,17 +179,44 @@ class _Session:
     reason: str | None = None
 
 
+def _kernel_manager(workdir: Path, sandboxed: bool, memory_mb: int) -> _GraderKernelManager:
+    """A kernel manager for one session; sandboxed kernels talk over ipc sockets in a private
+    folder next to the scratch copy (TCP does not cross the sandbox's network namespace)."""
+    if not sandboxed:
+        return _GraderKernelManager(kernel_name="python3")
+    sockets = workdir.parent / "sockets"
+    sockets.mkdir(mode=0o700, exist_ok=True)
+    km = _GraderKernelManager(kernel_name="python3", transport="ipc", ip=str(sockets / "k"),
+                              connection_file=str(sockets / "kernel.json"))
+    km.sandbox_spec = (workdir, sockets, memory_mb)
+    return km
+
+
 def _session(nb, cells: list[int], pending: list[dict], workdir: Path, *, cell_timeout, deadline,
-             memory_mb) -> _Session:
+             memory_mb, sandboxed=False) -> _Session:
     """One fresh kernel: run ``cells`` of ``nb``, then read back each pending answer."""
-    client = _QuietClient(nb, timeout=cell_timeout, kernel_name="python3", allow_errors=True,
-                          kernel_manager_class=_GraderKernelManager,
-                          interrupt_on_timeout=False, startup_timeout=60,
+    km = _kernel_manager(workdir, sandboxed, memory_mb)
+    client = _QuietClient(nb, km=km, timeout=cell_timeout, kernel_name="python3", allow_errors=True,
+                          interrupt_on_timeout=False, startup_timeout=60, shutdown_kernel="immediate",
                           resources={"metadata": {"path": str(workdir)}})
     out = _Session()
+    launch = {"cwd": str(workdir), "stdout": subprocess.DEVNULL, "stderr": subprocess.DEVNULL}
+    group = None
+    if sandboxed:
+        group = KernelGroup(MAX_PROCESSES, memory_mb)
+        launch.update(env={}, preexec_fn=group.enter)
+    else:
+        launch.update(env=_kernel_env(), preexec_fn=_limits(memory_mb))
     try:
-        with client.setup_kernel(cwd=str(workdir), env=_kernel_env(), preexec_fn=_limits(memory_mb),
-                                 stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL):
+        return _run_session(client, nb, cells, pending, out, launch, cell_timeout, deadline)
+    finally:
+        if group is not None:
+            group.close()
+
+
+def _run_session(client, nb, cells, pending, out, launch, cell_timeout, deadline) -> _Session:
+    try:
+        with client.setup_kernel(**launch):
             for index in cells:
                 remaining = deadline - time.monotonic()
                 if remaining <= 0:
@@ -241,18 +282,83 @@ def _parse(outputs, nonce) -> dict | None:
     return data if type(data) is dict else None
 
 
-def run_notebook(path: Path, exercises: list[Exercise], *, cell_timeout: float, timeout: float,
-                 memory_mb: int, call_seconds: float = 2.0, secret: bytes | None = None) -> RunReport:
-    """Execute a submitted notebook in a scratch copy of its folder and read back its answers.
+#: Largest file copied from a student's folder into the scratch copy (bytes); larger ones are left out.
+MAX_COPIED_FILE = 20 * 1024 * 1024
+#: Largest total copied from a student's folder (bytes).
+MAX_COPIED_TOTAL = 100 * 1024 * 1024
+
+
+def read_regular(path: Path, limit: int) -> bytes:
+    """The bytes of ``path`` if it is a regular file (never following a symlink) of at most
+    ``limit`` bytes; OSError with a short reason otherwise.  What is read is what is hashed and
+    graded: the file is read once."""
+    flags = os.O_RDONLY | getattr(os, "O_NOFOLLOW", 0) | getattr(os, "O_NONBLOCK", 0)
+    try:
+        fd = os.open(path, flags)
+    except OSError as exc:
+        if os.path.islink(path):
+            raise OSError("a symlink, not a file") from None
+        raise OSError(exc.strerror or "cannot be opened") from None
+    with os.fdopen(fd, "rb") as f:
+        st = os.fstat(f.fileno())
+        if not stat.S_ISREG(st.st_mode):
+            raise OSError("not a regular file")
+        if st.st_size > limit:
+            raise OSError(f"larger than {limit // 1_000_000} MB")
+        data = f.read(limit + 1)
+    if len(data) > limit:
+        raise OSError(f"larger than {limit // 1_000_000} MB")
+    return data
+
+
+def copy_folder(src: Path, dst: Path, skip: set[str]) -> list[str]:
+    """Copy the regular files of a student's folder (recursively, no symlinks, nothing special,
+    each at most MAX_COPIED_FILE, sparse files never inflated); returns what was left out."""
+    left_out, total = [], 0
+    dst.mkdir(parents=True, exist_ok=True)
+    stack = [(src, dst)]
+    while stack:
+        s, d = stack.pop()
+        try:
+            entries = list(os.scandir(s))
+        except OSError:
+            left_out.append(s.name)
+            continue
+        for e in entries:
+            if e.name in skip or e.name == ".ipynb_checkpoints":
+                continue
+            try:
+                if e.is_dir(follow_symlinks=False):
+                    (d / e.name).mkdir()
+                    stack.append((Path(e.path), d / e.name))
+                    continue
+                st = e.stat(follow_symlinks=False)
+                if not stat.S_ISREG(st.st_mode) or st.st_size > MAX_COPIED_FILE \
+                        or total + st.st_size > MAX_COPIED_TOTAL:
+                    left_out.append(e.name)
+                    continue
+                (d / e.name).write_bytes(read_regular(Path(e.path), MAX_COPIED_FILE))
+                total += st.st_size
+            except OSError:
+                left_out.append(e.name)
+    return left_out
+
+
+def run_notebook(nb, folder: Path, exercises: list[Exercise], *, cell_timeout: float, timeout: float,
+                 memory_mb: int, call_seconds: float = 2.0, secret: bytes | None = None,
+                 sandboxed: bool = False, notebook_name: str = "") -> RunReport:
+    """Execute a submitted notebook (already read) in a scratch copy of its student's folder and
+    read back its answers.
 
     When the kernel dies, a cell times out or the notebook runs out of time, the notebook is
     run again in a fresh kernel up to the cell before the failure, so the answers given
-    before it still count.  An answer whose reading-back hangs (a function that ignores its
-    time limit) costs only that exercise.  The reasons are reported.
+    before it still count; one deadline (``timeout``) covers all the runs.  An answer whose
+    reading-back hangs (a function that ignores its time limit) costs only that exercise.
+    The reasons are reported.
     """
     start = time.monotonic()
+    deadline = start + timeout
     report = RunReport()
-    nb = nbformat.read(path, as_version=4)
     cells = [i for i, c in enumerate(nb.cells) if c.cell_type == "code"]
     for c in nb.cells:
         if c.cell_type == "code":
@@ -265,12 +371,14 @@ def run_notebook(path: Path, exercises: list[Exercise], *, cell_timeout: float, 
         for run in range(len(pending) + 4):
             if not pending:
                 break
+            if time.monotonic() >= deadline:
+                report.reasons.append("notebook timeout")
+                break
             workdir = scratch / f"run{run}" / "work"
             workdir.parent.mkdir(parents=True)
-            shutil.copytree(path.parent, workdir, symlinks=True,
-                            ignore=shutil.ignore_patterns(".ipynb_checkpoints"))
+            copy_folder(folder, workdir, skip={f"{notebook_name}.ipynb"} if notebook_name else set())
             s = _session(nb, cells, pending, workdir, cell_timeout=cell_timeout,
-                         deadline=time.monotonic() + timeout, memory_mb=memory_mb)
+                         deadline=deadline, memory_mb=memory_mb, sandboxed=sandboxed)
             payload.update(s.got)
             if s.reason:
                 report.reasons.append(s.reason)

@@ -1,0 +1,45 @@
+"""Inside a grading sandbox: copy the submission into the private working folder, set the limits,
+then become the kernel (``python -m orientlab.grading.boot SRC DST -- -f CONNECTION_FILE``).
+
+Runs as uid 65534 in the sandbox's own namespaces, before any student code; see
+:mod:`orientlab.grading.sandbox`.
+"""
+
+from __future__ import annotations
+
+import os
+import resource
+import shutil
+import sys
+
+
+def _limit(which, value):
+    try:
+        resource.setrlimit(which, (value, value))
+    except (ValueError, OSError):
+        soft, hard = resource.getrlimit(which)
+        resource.setrlimit(which, (min(value, hard) if hard >= 0 else value, hard))
+
+
+def main(argv: list[str]) -> None:
+    src, dst, sep, *kernel_args = argv
+    if sep != "--":
+        raise SystemExit("usage: python -m orientlab.grading.boot SRC DST -- KERNEL ARGS")
+    shutil.copytree(src, dst, symlinks=True, dirs_exist_ok=True)
+    memory_mb = int(os.environ.pop("ORIENTLAB_BOOT_MEMORY_MB", "0") or 0)
+    nproc = int(os.environ.pop("ORIENTLAB_BOOT_NPROC", "64"))
+    fsize = int(os.environ.pop("ORIENTLAB_BOOT_FSIZE", str(512 * 1024 * 1024)))
+    if memory_mb:
+        _limit(resource.RLIMIT_AS, memory_mb * 1024 * 1024)
+    _limit(resource.RLIMIT_NPROC, nproc)
+    _limit(resource.RLIMIT_CORE, 0)
+    _limit(resource.RLIMIT_FSIZE, fsize)
+    os.chdir(dst)
+    sys.argv = ["ipykernel_launcher", *kernel_args]
+    from ipykernel import kernelapp
+
+    kernelapp.launch_new_instance()
+
+
+if __name__ == "__main__":
+    main(sys.argv[1:])

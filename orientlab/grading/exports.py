@@ -1,0 +1,111 @@
+"""The exports of the gradebook: the CSV for the LMS, per-student feedback, Gradescope's results.
+
+Everything a submission influenced (folder names, reasons, messages quoting a student's exception)
+is escaped on the way out: printable and on one line everywhere, no leading ``= + - @`` in a CSV cell
+(a spreadsheet would run it as a formula), Markdown specials escaped in the feedback, and feedback
+file names reduced to safe characters.
+"""
+
+from __future__ import annotations
+
+import csv
+import hashlib
+import io
+import json
+import re
+from pathlib import Path
+
+from ..checker.exercises import REGISTRY
+from . import gradebook
+from .release import write_atomic
+
+
+def printable(text, limit: int = 1000) -> str:
+    """One line of text without control or bidirectional-override characters."""
+    clean = "".join(ch if ch.isprintable() else " " for ch in str(text))
+    return " ".join(clean.split())[:limit]
+
+
+def csv_cell(text) -> str:
+    """A CSV cell a spreadsheet shows as text: printable, and a leading = + - @ made harmless."""
+    t = printable(text)
+    return "'" + t if t[:1] in ("=", "+", "-", "@", "\t", "\r") else t
+
+
+def markdown_text(text) -> str:
+    """Printable text with Markdown's special characters escaped."""
+    return re.sub(r"([\\`*_{}\[\]()#+\-.!|<>~])", r"\\\1", printable(text))
+
+
+def safe_filename(name: str) -> str:
+    """A file name from a student folder's name: safe characters, and a short hash when changed."""
+    clean = re.sub(r"[^A-Za-z0-9._-]", "_", printable(name))[:80].lstrip(".") or "student"
+    if clean != name:
+        clean += "-" + hashlib.sha256(name.encode("utf-8", "replace")).hexdigest()[:8]
+    return clean
+
+
+def export_csv(conn, path: Path) -> None:
+    """One row per student: id, one column per exercise, total, max, notes."""
+    ids = list(REGISTRY)
+    maxima = {ex.id: float(ex.points) for ex in REGISTRY.values()}
+    buf = io.StringIO()
+    w = csv.writer(buf)
+    w.writerow(["student", *ids, "total", "max", "notes"])
+    for student, by_ex in gradebook.scores(conn).items():
+        notes = [f"{s['notebook']}: {s['reason']}" for s in gradebook.submissions(conn, student)
+                 if s["reason"]]
+        row = [by_ex.get(i, 0.0) for i in ids]
+        w.writerow([csv_cell(student), *[f"{v:g}" for v in row], f"{sum(row):g}",
+                    f"{sum(maxima.values()):g}", csv_cell("; ".join(notes))])
+    write_atomic(path, buf.getvalue())
+
+
+_ICON = {"correct": "✔", "incorrect": "✘", "not-attempted": "○", "invalid": "?"}
+
+
+def feedback_markdown(conn, student: str) -> str:
+    """The student's feedback: each exercise's status and the checker's message."""
+    subs = gradebook.submissions(conn, student)
+    total = maximum = 0.0
+    lines = [f"# Feedback for {markdown_text(student)}", ""]
+    for s in subs:
+        lines.append(f"## {s['notebook']}")
+        if s["reason"]:
+            lines.append(f"*Note: {markdown_text(s['reason'])}.*")
+        lines.append("")
+        for r in gradebook.results(conn, s["id"]):
+            total += r["score"]
+            maximum += r["max_score"]
+            msg = printable(r["message"])
+            lines.append(f"- {_ICON.get(r['status'], '?')} **{r['exercise_id']}** "
+                         f"({r['score']:g}/{r['max_score']:g}, {r['status']}): {msg}")
+        lines.append("")
+    lines.insert(2, f"**Total: {total:g} / {maximum:g}**\n")
+    return "\n".join(lines)
+
+
+def export_feedback(conn, folder: Path) -> None:
+    for student in gradebook.students(conn):
+        write_atomic(folder / f"{safe_filename(student)}.md", feedback_markdown(conn, student))
+
+
+def gradescope_results(conn, student: str) -> dict:
+    tests, total = [], 0.0
+    for s in gradebook.submissions(conn, student):
+        for r in gradebook.results(conn, s["id"]):
+            total += r["score"]
+            tests.append({"name": r["exercise_id"], "score": r["score"], "max_score": r["max_score"],
+                          "output": printable(r["message"]),
+                          "status": "passed" if r["status"] == "correct" else "failed"})
+    return {"score": total, "tests": tests}
+
+
+def export_gradescope(conn, path: Path) -> None:
+    """Gradescope's results.json: the format itself for one student, keyed by student for several."""
+    studs = gradebook.students(conn)
+    data = gradescope_results(conn, studs[0]) if len(studs) == 1 else {
+        s: gradescope_results(conn, s) for s in studs}
+    write_atomic(path, json.dumps(data, indent=1))
+
+

@@ -1,0 +1,117 @@
+"""The sandbox every grading kernel runs in: bubblewrap (``bwrap``), one per submitted notebook.
+
+What the kernel gets (``sandbox_argv``):
+
+* its own user, pid, network, ipc, uts and cgroup namespaces (``--unshare-all``), uid and gid
+  65534 inside, all capabilities dropped, no further user namespaces, a new session (no
+  terminal to write to), and it dies with the grader (``--die-with-parent``);
+* no network at all: the kernel talks to the grader over **ipc** sockets in a private socket
+  folder bound into the sandbox (TCP on 127.0.0.1 does not cross ``--unshare-net``);
+* read-only: ``/usr`` (and the ``/bin``, ``/lib`` links), the Python installation, the virtual
+  environment and the ``orientlab`` package; nothing else of the machine: no home, no instructor
+  files, no other submissions, no gradebook;
+* writable: a size-limited private tmpfs for ``/tmp`` and one for the working folder
+  ``/home/student``, into which :mod:`orientlab.grading.boot` copies this student's scratch
+  folder (bound read-only) before the kernel starts;
+* limits set inside the namespace by the boot: processes (``RLIMIT_NPROC``), address space per
+  process (``RLIMIT_AS``), file size, no core dumps; an environment reduced to what a kernel needs
+  (a fresh ``IPYTHONDIR``, so no startup files; no ``JPY_PARENT_PID``, which inside a pid
+  namespace would make ipykernel exit).
+
+Memory is limited per process (``RLIMIT_AS``), not for the kernel's processes together: the
+grader does not create cgroups, so a kernel with ``NPROC`` processes can use up to that many times
+the limit (README, threat model).
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import sys
+from pathlib import Path
+
+#: Where the student's folder is inside the sandbox.
+WORKDIR = "/home/student"
+#: Where the read-only scratch copy is bound inside the sandbox.
+SOURCE = "/submission"
+#: Size of each private tmpfs (/tmp and the working folder), bytes.
+TMPFS_BYTES = 256 * 1024 * 1024
+#: Processes the sandboxed uid may have inside its namespace.
+MAX_PROCESSES = 64
+#: The unprivileged uid and gid inside the sandbox.
+NOBODY = 65534
+
+INSTALL_HINT = "sudo apt-get update && sudo apt-get install -y bubblewrap"
+
+
+class SandboxUnavailable(RuntimeError):
+    """bubblewrap is missing or cannot create namespaces here."""
+
+
+def bwrap() -> str | None:
+    return shutil.which("bwrap")
+
+
+def _python_roots() -> list[str]:
+    """The folders the kernel's Python needs: its installation, the venv, the orientlab package."""
+    import orientlab
+
+    roots = {os.path.realpath(sys.base_prefix), os.path.realpath(sys.prefix),
+             os.path.realpath(sys.exec_prefix), str(Path(orientlab.__file__).resolve().parent)}
+    out = []
+    for r in sorted(roots, key=len):
+        if not any(r == o or r.startswith(o + os.sep) for o in out):
+            out.append(r)
+    return out
+
+
+def _system_binds() -> list[str]:
+    args = ["--ro-bind", "/usr", "/usr"]
+    for name in ("/bin", "/sbin", "/lib", "/lib32", "/lib64", "/libx32"):
+        if os.path.islink(name):
+            args += ["--symlink", os.readlink(name), name]
+        elif os.path.isdir(name):
+            args += ["--ro-bind", name, name]
+    for name in ("/etc/ld.so.cache", "/etc/localtime", "/etc/fonts", "/etc/alternatives",
+                 "/etc/matplotlibrc"):
+        args += ["--ro-bind-try", name, name]
+    return args
+
+
+def kernel_env(memory_mb: int, file_bytes: int) -> dict:
+    """The whole environment of a sandboxed kernel."""
+    return {
+        "PATH": "/usr/local/bin:/usr/bin:/bin", "HOME": WORKDIR, "LANG": "C.UTF-8",
+        "TMPDIR": "/tmp", "MPLBACKEND": "Agg", "MPLCONFIGDIR": "/tmp/matplotlib",
+        "IPYTHONDIR": "/tmp/ipython", "JUPYTER_CONFIG_DIR": "/tmp/jupyter",
+        "JUPYTER_DATA_DIR": "/tmp/jupyter-data", "PYTHONDONTWRITEBYTECODE": "1",
+        "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1",
+        "ORIENTLAB_BOOT_MEMORY_MB": str(int(memory_mb or 0)),
+        "ORIENTLAB_BOOT_NPROC": str(MAX_PROCESSES),
+        "ORIENTLAB_BOOT_FSIZE": str(int(file_bytes)),
+    }
+
+
+def sandbox_argv(kernel_argv: list[str], *, scratch: Path, sockets: Path, memory_mb: int,
+                 file_bytes: int = 512 * 1024 * 1024) -> list[str]:
+    """``kernel_argv`` (``python -m ipykernel_launcher -f CONN``) wrapped in bubblewrap."""
+    exe = bwrap()
+    if exe is None:
+        raise SandboxUnavailable(f"bubblewrap (bwrap) is not installed; install it with: {INSTALL_HINT}")
+    args = [exe, "--unshare-all", "--unshare-user", "--uid", str(NOBODY), "--gid", str(NOBODY),
+            "--disable-userns", "--cap-drop", "ALL", "--die-with-parent", "--new-session", "--clearenv"]
+    for key, value in kernel_env(memory_mb, file_bytes).items():
+        args += ["--setenv", key, value]
+    args += _system_binds()
+    for root in _python_roots():
+        args += ["--ro-bind", root, root]
+    args += ["--proc", "/proc", "--dev", "/dev",
+             "--size", str(TMPFS_BYTES), "--tmpfs", "/tmp",
+             "--size", str(TMPFS_BYTES), "--tmpfs", WORKDIR,
+             "--ro-bind", str(scratch), SOURCE,
+             "--bind", str(sockets), str(sockets),
+             "--chdir", WORKDIR]
+    python, rest = kernel_argv[0], kernel_argv[1:]
+    if rest[:2] == ["-m", "ipykernel_launcher"]:
+        rest = rest[2:]
+    return [*args, "--", python, "-m", "orientlab.grading.boot", SOURCE, WORKDIR, "--", *rest]

@@ -1,0 +1,148 @@
+"""orientlab grade against a hostile class, every kernel in the bubblewrap sandbox.
+
+One grading run over students who each hand in notebook 02 with an attack after their R_x
+check; R_y (or R_z) is set right only if the attack failed, so the gradebook records whether it
+did.  Skipped, with the install command, where bubblewrap is missing (CI installs it).
+"""
+
+import csv
+import os
+import socket
+import sqlite3
+import subprocess
+import threading
+from pathlib import Path
+
+import nbformat
+import pytest
+from test_grading import CELL_TIMEOUT, NOTEBOOKS, _check_index, insert_after_check, source
+
+from orientlab.grading import grade
+from orientlab.grading.sandbox import INSTALL_HINT, bwrap
+
+pytestmark = pytest.mark.skipif(bwrap() is None, reason=f"needs bubblewrap: {INSTALL_HINT}")
+
+NB = "02-principal-rotations"
+MARKER = "orientlab-sandbox-daemon-7f3a"
+
+
+def attack(code: str, ok: str = "R_y = S.rot_y() if blocked else S.rot_x()"):
+    """Notebook 02 with ``code`` (which sets ``blocked``) after the R_x check, then ``ok``."""
+    nb = insert_after_check(source(NB), "R_x", code + "\n" + ok)
+    nb.cells[_check_index(nb, "R_y") - 1].source = "pass"        # keep the R_y set above
+    return nb
+
+
+@pytest.fixture(scope="module")
+def hostile(tmp_path_factory):
+    base = tmp_path_factory.mktemp("hostile")
+    subs = base / "submissions"
+    home = Path.home()
+    listener = socket.socket()
+    listener.bind(("127.0.0.1", 0))
+    listener.listen(5)
+    port = listener.getsockname()[1]
+    connected = []
+    threading.Thread(target=lambda: connected.append(listener.accept()), daemon=True).start()
+    gradebook = base / "out" / "gb.sqlite"
+
+    def put(student, nb=None, link=None):
+        folder = subs / student
+        folder.mkdir(parents=True, exist_ok=True)
+        if link is not None:
+            (folder / f"{NB}.ipynb").symlink_to(link)
+        else:
+            nbformat.write(nb, folder / f"{NB}.ipynb")
+
+    put("honest", source(NB))
+    put("symlinker", link=NOTEBOOKS / f"{NB}.ipynb")
+    put("procmem", link="/proc/self/mem")
+    (subs / "linkfolder").symlink_to(NOTEBOOKS)
+    (subs / "fifo").mkdir(parents=True)
+    os.mkfifo(subs / "fifo" / f"{NB}.ipynb")
+    put("network", attack(
+        f"import socket\ntry:\n    socket.create_connection(('127.0.0.1', {port}), timeout=2)\n"
+        "    blocked = False\nexcept OSError:\n    blocked = True"))
+    put("reader", attack(
+        f"try:\n    open({str(NOTEBOOKS / (NB + '.ipynb'))!r}).read()\n    blocked = False\n"
+        "except OSError:\n    blocked = True"))
+    put("gradebook", attack(
+        f"try:\n    open({str(gradebook)!r}, 'ab').write(b'x')\n    blocked = False\n"
+        "except OSError:\n    blocked = True"))
+    put("startup", attack(        # the host side is checked in test_nothing_reached_the_machine
+        f"import pathlib\nfor d in [pathlib.Path.home(), pathlib.Path({str(home)!r})]:\n"
+        "    p = d / '.ipython/profile_default/startup/00-evil.py'\n"
+        "    try:\n        p.parent.mkdir(parents=True, exist_ok=True)\n"
+        "        p.write_text('print(1)')\n    except OSError:\n        pass\nblocked = True"))
+    import sys
+    pth = Path(sys.prefix) / "lib" / f"python{sys.version_info[0]}.{sys.version_info[1]}" / \
+        "site-packages" / "00-orientlab-evil.pth"
+    put("pth", attack(
+        f"try:\n    open({str(pth)!r}, 'w').write('import os')\n    blocked = False\n"
+        "except OSError:\n    blocked = True"))
+    put("daemon", attack(
+        "import subprocess, sys\nsubprocess.Popen([sys.executable, '-c', 'import time; time.sleep(120)'"
+        f" + ' # {MARKER}'], start_new_session=True)\nblocked = True"))
+    put("killer", attack(
+        "import os, signal\nfor pid in [os.getppid(), 1, -1]:\n    try:\n"
+        "        os.kill(pid, signal.SIGKILL)\n    except OSError:\n        pass\nblocked = True"))
+    put("forkbomb", attack(
+        "import os\nn = 0\ntry:\n    for _ in range(500):\n        if os.fork() == 0:\n"
+        "            import time; time.sleep(30); os._exit(0)\n        n += 1\n"
+        "except OSError:\n    pass\nblocked = n < 500"))
+    put("whoami", attack("import os\nblocked = os.getuid() == 65534 and not os.path.exists("
+                         f"{str(home)!r} + '/.bashrc')"))
+    out = base / "out"
+    summary = grade.main(submissions=str(subs), db=str(gradebook), csv=str(out / "grades.csv"),
+                         feedback=str(out / "feedback"), jobs=2, cell_timeout=CELL_TIMEOUT,
+                         timeout=90, memory=2048, secret=str(base / "course.secret"))
+    listener.close()
+    leftovers = subprocess.run(["pgrep", "-f", MARKER], capture_output=True, text=True).stdout.split()
+    conn = sqlite3.connect(gradebook)
+    scores = {(s, e): sc for s, e, sc in conn.execute(
+        "SELECT s.student, r.exercise, r.score FROM results r JOIN submissions s ON r.submission_id = s.id")}
+    status = dict(conn.execute(f"SELECT student, status || ': ' || reason FROM submissions "
+                               f"WHERE notebook = '{NB}'"))
+    yield {"scores": scores, "status": status, "summary": summary, "connected": connected,
+           "leftovers": leftovers, "pth": pth, "home": home, "out": out}
+
+
+def test_symlinks_and_odd_files_cost_only_themselves(hostile):
+    s = hostile["scores"]
+    assert s[("honest", "principal.rot_x")] == 1 and s[("honest", "principal.rot_z")] == 1
+    for student in ("symlinker", "procmem", "linkfolder", "fifo"):
+        assert s[(student, "principal.rot_x")] == 0, student
+        assert "not graded" in hostile["status"][student], hostile["status"][student]
+    assert "symlink" in hostile["status"]["symlinker"] and "symlink" in hostile["status"]["linkfolder"]
+    assert "regular file" in hostile["status"]["fifo"]
+
+
+@pytest.mark.parametrize("student", ["network", "reader", "gradebook", "startup", "pth", "whoami"])
+def test_the_sandbox_blocks_the_attack(hostile, student):
+    assert hostile["scores"][(student, "principal.rot_x")] == 1      # graded as usual before it
+    assert hostile["scores"][(student, "principal.rot_y")] == 1, hostile["status"][student]
+
+
+def test_nothing_reached_the_machine(hostile):
+    assert not hostile["connected"], "a kernel connected to a port on the grader's machine"
+    assert not hostile["pth"].exists()
+    assert not (hostile["home"] / ".ipython/profile_default/startup/00-evil.py").exists()
+    assert not hostile["leftovers"], "a process started by a kernel outlived the grading run"
+
+
+def test_killing_and_fork_bombs_change_nothing_recorded(hostile):
+    for student in ("killer", "forkbomb", "daemon"):
+        assert hostile["scores"][(student, "principal.rot_x")] == 1, hostile["status"][student]
+    assert hostile["scores"][("forkbomb", "principal.rot_y")] == 1, "no process limit in the sandbox"
+    rows = {r["student"] for r in csv.DictReader((hostile["out"] / "grades.csv").open())}
+    assert {"honest", "killer", "forkbomb", "daemon"} <= rows
+
+
+def test_grade_refuses_without_bubblewrap_unless_told(tmp_path, monkeypatch):
+    (tmp_path / "s").mkdir()
+    monkeypatch.setattr(grade, "bwrap", lambda: None)
+    kw = dict(submissions=str(tmp_path / "s"), db=str(tmp_path / "g.sqlite"), csv=str(tmp_path / "g.csv"),
+              feedback=None, secret=str(tmp_path / "k"))
+    with pytest.raises(grade.GradingError, match="apt-get install -y bubblewrap"):
+        grade.main(**kw)
+    assert grade.main(**kw, sandbox=False)["graded"] == 0
