@@ -18,8 +18,12 @@ __all__ = ["draw_frame", "draw_frames", "draw_point", "draw_rotation_axis", "new
 AXIS_COLORS = ("tab:red", "tab:green", "tab:blue")
 
 
-def new_axes(ax=None, limit: float = 1.2, title: str | None = None):
-    """A 3D axis with equal scales and labelled x, y, z (created if ``ax`` is None)."""
+def new_axes(ax=None, limit: float = 1.2, title: str | None = None, ned: bool = False):
+    """A 3D axis with equal scales and labelled x, y, z (created if ``ax`` is None).
+
+    ``ned=True`` draws North-East-Down the way it is meant: z pointing down (the y and z axes of
+    the view are both flipped, a half turn about x, so the picture stays right-handed).
+    """
     import matplotlib.pyplot as plt
 
     if ax is None:
@@ -32,6 +36,12 @@ def new_axes(ax=None, limit: float = 1.2, title: str | None = None):
     ax.set_xlabel("x")
     ax.set_ylabel("y")
     ax.set_zlabel("z")
+    if ned:
+        ax.invert_yaxis()
+        ax.invert_zaxis()
+        ax.set_xlabel("x (north)")
+        ax.set_ylabel("y (east)")
+        ax.set_zlabel("z (down)")
     if title:
         ax.set_title(title)
     return ax
@@ -118,7 +128,7 @@ def draw_point(x, ax=None, label: str = "", color: str = "black", image=None):
     ax = new_axes(ax) if ax is None else ax
     ax.scatter(*x, color=color, s=30)
     if label:
-        ax.text(*(x * 1.08), label, color=color)
+        ax.text(*(x * 0.8 + np.array([0.0, 0.0, 0.25])), label, color=color)
     if image is not None:
         y = as_vector(image, "image")
         ax.scatter(*y, color=color, marker="^", s=40)
@@ -130,7 +140,7 @@ def draw_point(x, ax=None, label: str = "", color: str = "black", image=None):
         path = np.where(n > 1e-12, path / np.where(n > 1e-12, n, 1) * r, path)
         ax.plot(*path.T, ":", color=color)
         if label:
-            ax.text(*(y * 1.08), label + "'", color=color)
+            ax.text(*(y * 0.8 + np.array([0.0, 0.0, 0.25])), label + "'", color=color)
     return ax
 
 
@@ -147,8 +157,11 @@ def draw_rotation_axis(R, ax=None, label: str = ""):
     return ax
 
 
-def rpy_explorer(roll: float = 0.0, pitch: float = 0.0, yaw: float = 0.0):
+def rpy_explorer(roll: float = 0.0, pitch: float = 0.0, yaw: float = 0.0, ned: bool = True):
     """Sliders for roll, pitch and yaw (degrees) that redraw the body frame.
+
+    Drawn in North-East-Down by default (z down, as the lecture's navigation frame), so a positive
+    pitch shows the nose (x_b) going up.
 
     Needs ipywidgets in a live notebook; without it (or when executed headless, as in
     CI) draws the frame once for the given angles and returns None.
@@ -159,7 +172,7 @@ def rpy_explorer(roll: float = 0.0, pitch: float = 0.0, yaw: float = 0.0):
         import matplotlib.pyplot as plt
 
         R = matrix_from_rpy(roll, pitch, yaw, degrees=True)
-        ax = new_axes(title=f"roll {roll:.0f}, pitch {pitch:.0f}, yaw {yaw:.0f} deg")
+        ax = new_axes(title=f"roll {roll:.0f}, pitch {pitch:.0f}, yaw {yaw:.0f} deg", ned=ned)
         draw_frame(np.eye(3), ax, label="w", alpha=0.3)
         draw_frame(R, ax, label="b")
         plt.show()

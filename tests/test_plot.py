@@ -58,3 +58,13 @@ def test_draw_rotation_axis_title_has_the_angle():
 def test_rpy_explorer_static_fallback():
     assert plot.rpy_explorer(10, 20, 30) is None
     assert plt.get_fignums()
+
+
+def test_ned_axes_point_z_down_and_stay_right_handed():
+    from orientlab import plot
+
+    ax = plot.new_axes(ned=True)
+    assert ax.zaxis_inverted() and ax.yaxis_inverted() and not ax.xaxis_inverted()
+    assert "down" in ax.get_zlabel()
+    plain = plot.new_axes()
+    assert not plain.zaxis_inverted()

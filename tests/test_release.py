@@ -96,3 +96,43 @@ def test_failure_writes_nothing(tmp_path):
 def test_empty_source_is_an_error(tmp_path):
     with pytest.raises(release.ReleaseError, match="no notebooks"):
         release.main(source=str(tmp_path), out=str(tmp_path / "out"))
+
+
+@pytest.mark.parametrize("shown", ["S.rot_x()", "S.rot_x(), S.rot_y()", "R = S.rot_x()\nR",
+                                   "M = S.principal_rotation('x')\n(M, 1)"])
+def test_a_cell_that_displays_the_answer_is_refused(shown):
+    nb = _nb("### BEGIN SOLUTION\nR_x = S.rot_x()\n### END SOLUTION", 'check("principal.rot_x", R_x)',
+             shown)
+    with pytest.raises(release.ReleaseError, match=r"cell 2: displays an exercise's answer.*reveal"):
+        release.release_notebook(nb, {"R_x"}, "nb")
+
+
+@pytest.mark.parametrize("fine", ['reveal("principal.rot_x", R_x, S.rot_x())',
+                                  "sp.simplify(S.rot_x().det()) == 1", "x = S.rot_x()",
+                                  "np.allclose(sp.lambdify(S.theta, S.rot_x())(0.3), ol.rot_x(0.3))"])
+def test_using_the_answer_without_showing_it_is_allowed(fine):
+    nb = _nb("### BEGIN SOLUTION\nR_x = S.rot_x()\n### END SOLUTION", 'check("principal.rot_x", R_x)',
+             fine)
+    release.release_notebook(nb, {"R_x"}, "nb")
+    before = _nb("S.rot_x()", 'check("principal.rot_x", R_x)')      # before its check: no answer yet
+    release.release_notebook(before, {"R_x"}, "nb")
+
+
+def test_released_files_are_readable_by_others(tmp_path):
+    import os
+    old = os.umask(0o022)
+    try:
+        written = release.main(source=str(NOTEBOOKS), out=str(tmp_path / "out"))
+    finally:
+        os.umask(old)
+    assert all(p.stat().st_mode & 0o777 == 0o644 for p in written)
+
+
+def test_reveal_shows_only_a_solved_answer():
+    from orientlab import symbolic as S
+    from orientlab.notebook import reveal
+
+    assert reveal("principal.rot_x", S.rot_x(), "shown") == "shown"
+    hidden = reveal("principal.rot_x", ..., "shown")
+    assert "Shown once `R_x` is correct" in repr(hidden)
+    assert reveal("principal.rot_x", S.rot_x().T, "a", "b") != ("a", "b")

@@ -103,12 +103,13 @@ def sandbox_argv(kernel_argv: list[str], *, scratch: Path, sockets: Path, memory
     for key, value in kernel_env(memory_mb, file_bytes).items():
         args += ["--setenv", key, value]
     args += _system_binds()
-    for root in _python_roots():
-        args += ["--ro-bind", root, root]
+    # the private tmpfs first: a Python or a venv under /tmp (a fresh clone there) is bound on top
     args += ["--proc", "/proc", "--dev", "/dev",
              "--size", str(TMPFS_BYTES), "--tmpfs", "/tmp",
-             "--size", str(TMPFS_BYTES), "--tmpfs", WORKDIR,
-             "--ro-bind", str(scratch), SOURCE,
+             "--size", str(TMPFS_BYTES), "--tmpfs", WORKDIR]
+    for root in _python_roots():
+        args += ["--ro-bind", root, root]
+    args += ["--ro-bind", str(scratch), SOURCE,
              "--bind", str(sockets), str(sockets),
              "--chdir", WORKDIR]
     python, rest = kernel_argv[0], kernel_argv[1:]
