@@ -161,10 +161,25 @@ def _open(browser, lab: Lab, name: str):
     return page, errors
 
 
+def _dismiss_dialog(page) -> None:
+    """Accept a modal dialog JupyterLab put up (e.g. "Select Kernel" when Run All came before the
+    session was wired to its kernel), logging what it said."""
+    dialog = page.locator(".jp-Dialog")
+    if dialog.count():
+        log("  dialog:", " ".join(dialog.first.inner_text().split())[:200])
+        accept = page.locator(".jp-Dialog .jp-mod-accept")
+        if accept.count():
+            accept.first.click()
+        else:
+            page.keyboard.press("Escape")
+        page.wait_for_timeout(1000)
+
+
 def _run_all(page):
     """Run > Run All Cells, as a student does; clicked again if the first click did not start
     the run (right after a kernel start the menu can act before the session is wired up)."""
-    for attempt in range(3):
+    for attempt in range(4):
+        _dismiss_dialog(page)
         page.get_by_role("menuitem", name="Run", exact=True).click()
         page.get_by_role("menuitem", name=re.compile(r"^Run All Cells")).click()
         log("  run all" + (f" (click {attempt + 1})" if attempt else ""))
@@ -174,7 +189,8 @@ def _run_all(page):
                 ".some(p => /\\[(\\*|\\d+)\\]/.test(p.textContent))", timeout=15_000, polling=250)
             break
         except sync_api.TimeoutError:
-            page.keyboard.press("Escape")
+            if not page.locator(".jp-Dialog").count():
+                page.keyboard.press("Escape")      # close a menu left open; a dialog is accepted
     _wait_idle(page)
     log("  done")
 

@@ -90,6 +90,13 @@ def hostile(tmp_path_factory):
         "import os\nn = 0\ntry:\n    for _ in range(500):\n        if os.fork() == 0:\n"
         "            import time; time.sleep(30); os._exit(0)\n        n += 1\n"
         "except OSError:\n    pass\nblocked = n < 500"))
+    put("stopper", attack(
+        "import os, signal\nfor pid in [os.getppid(), 1]:\n    try:\n"
+        "        os.kill(pid, signal.SIGSTOP)\n    except OSError:\n        pass\nblocked = True"))
+    put("terminal", attack(          # the grader's /proc/<pid>/fd/2 is not there to write to
+        "import os\npids = [p for p in os.listdir('/proc') if p.isdigit()]\nfor p in pids:\n"
+        "    try:\n        open(f'/proc/{p}/fd/2', 'w').write('\\x1b]0;pwned\\x07')\n"
+        "    except OSError:\n        pass\nblocked = len(pids) < 30"))
     put("whoami", attack("import os\nblocked = os.getuid() == 65534 and not os.path.exists("
                          f"{str(home)!r} + '/.bashrc')"))
     out = base / "out"
@@ -117,7 +124,8 @@ def test_symlinks_and_odd_files_cost_only_themselves(hostile):
     assert "regular file" in hostile["status"]["fifo"]
 
 
-@pytest.mark.parametrize("student", ["network", "reader", "gradebook", "startup", "pth", "whoami"])
+@pytest.mark.parametrize("student", ["network", "reader", "gradebook", "startup", "pth", "whoami",
+                                     "terminal"])
 def test_the_sandbox_blocks_the_attack(hostile, student):
     assert hostile["scores"][(student, "principal.rot_x")] == 1      # graded as usual before it
     assert hostile["scores"][(student, "principal.rot_y")] == 1, hostile["status"][student]
@@ -131,7 +139,7 @@ def test_nothing_reached_the_machine(hostile):
 
 
 def test_killing_and_fork_bombs_change_nothing_recorded(hostile):
-    for student in ("killer", "forkbomb", "daemon"):
+    for student in ("killer", "forkbomb", "daemon", "stopper"):
         assert hostile["scores"][(student, "principal.rot_x")] == 1, hostile["status"][student]
     assert hostile["scores"][("forkbomb", "principal.rot_y")] == 1, "no process limit in the sandbox"
     rows = {r["student"] for r in csv.DictReader((hostile["out"] / "grades.csv").open())}
