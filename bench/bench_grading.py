@@ -37,14 +37,18 @@ def main():
         print(f"{args.students} students x {len(names)} notebooks = {n} notebook runs, "
               f"{os.cpu_count()} cores")
         per = {}
-        for jobs in args.jobs:
-            out = Path(tmp) / f"out{jobs}"
+        runs = [(jobs, True) for jobs in args.jobs] + [(min(args.jobs), False)]
+        for jobs, sandbox in runs:
+            out = Path(tmp) / f"out{jobs}{sandbox}"
             t = time.perf_counter()
             grade.main(submissions=str(subs), db=str(out / "gb.sqlite"), csv=str(out / "g.csv"),
-                       feedback=str(out / "fb"), jobs=jobs, progress_stream=open(os.devnull, "w"))
-            per[jobs] = (time.perf_counter() - t) / n
-            print(f"--jobs {jobs}: {per[jobs]:.2f} s per notebook; 200 students x {len(names)} notebooks "
-                  f"-> {per[jobs] * 200 * len(names) / 60:.1f} min")
+                       feedback=str(out / "fb"), jobs=jobs, progress_stream=open(os.devnull, "w"),
+                       secret=str(Path(tmp) / "course.secret"), sandbox=sandbox)
+            seconds = (time.perf_counter() - t) / n
+            if sandbox:
+                per[jobs] = seconds
+            print(f"--jobs {jobs}{'' if sandbox else ' --no-sandbox'}: {seconds:.2f} s per notebook; "
+                  f"200 students x {len(names)} notebooks -> {seconds * 200 * len(names) / 60:.1f} min")
         one = per[min(per)]
         cores = os.cpu_count() or 1
         print(f"ideal with {cores} cores: {one * 200 * len(names) / cores / 60:.1f} min "
