@@ -59,7 +59,8 @@ class Lab:
         settings = tmp / "settings"
         for plugin, values in {
             "@jupyterlab/apputils-extension/themes.jupyterlab-settings": {"theme": theme},
-            "@jupyterlab/docmanager-extension/plugin.jupyterlab-settings": {"autosave": False},
+            "@jupyterlab/docmanager-extension/plugin.jupyterlab-settings": {
+                "autosave": False, "autoStartDefaultKernel": True},
             "@jupyterlab/notebook-extension/tracker.jupyterlab-settings": {"windowingMode": "none"},
             "@jupyterlab/apputils-extension/notification.jupyterlab-settings": {
                 "fetchNews": "false", "checkForUpdates": False},
@@ -156,7 +157,10 @@ def _open(browser, lab: Lab, name: str):
     log("  cells shown")
     page.wait_for_function(
         "() => { const s = document.querySelector('.jp-Notebook-ExecutionIndicator');"
-        " return s && s.getAttribute('data-status') === 'idle'; }", timeout=60_000, polling=250)
+        " return s && s.getAttribute('data-status') === 'idle'"
+        " && [...document.querySelectorAll('.jp-StatusBar-Item')]"
+        "      .some(e => /ipykernel.*\\|\\s*Idle/.test(e.textContent)); }", timeout=60_000, polling=250)
+    _dismiss_dialog(page)
     log("  kernel idle")
     return page, errors
 

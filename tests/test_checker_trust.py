@@ -48,8 +48,41 @@ def _axis_angle_good(R):
     return ol.axis_angle_from_matrix(R)
 
 
+def _naive_quat(R):
+    """q0 = sqrt(1 + tr R) / 2 and the vector part from R - R^T: breaks at angle pi (q0 = 0)."""
+    q0 = np.sqrt(max(1 + np.trace(R), 0.0)) / 2
+    with np.errstate(all="ignore"):
+        return np.r_[q0, ol.vee(R - R.T) / (4 * q0)]
+
+
+def _naive_axis_angle(R):
+    w = ol.vee(0.5 * (R - R.T))
+    angle = np.arctan2(np.linalg.norm(w), 0.5 * (np.trace(R) - 1))
+    if angle == 0:
+        return np.array([1.0, 0.0, 0.0]), 0.0
+    with np.errstate(all="ignore"):
+        return w / np.linalg.norm(w), angle
+
+
+def _rotate_by_axis_angle(q, x):
+    """Axis q_v / |q_v| and angle 2 atan2(|q_v|, q0), then Rodrigues: breaks at the identity."""
+    with np.errstate(all="ignore"):
+        axis = q[1:] / np.linalg.norm(q[1:])
+        R = ol.matrix_from_axis_angle(axis, 2 * np.arctan2(np.linalg.norm(q[1:]), q[0])) \
+            if np.isfinite(axis).all() else np.full((3, 3), np.nan)
+    return R @ x
+
+
 # (exercise, wrong answer, the only probe tag it fails on)
 EDGE_FAILURES = [
+    ("composition.compose", lambda A, B: ol.matrix_from_quat(
+        ol.quat_normalize(ol.quat_multiply(_naive_quat(A), _naive_quat(B))))
+     if np.isfinite(_naive_quat(A)).all() and np.isfinite(_naive_quat(B)).all()
+     else np.full((3, 3), np.nan), "pi"),
+    ("quaternion.rotate", _rotate_by_axis_angle, "identity"),
+    ("summary.inverse", lambda R: (lambda a, t: ol.matrix_from_axis_angle(a, -t)
+                                   if np.isfinite(a).all() else np.full((3, 3), np.nan))(
+        *_naive_axis_angle(R)), "pi"),
     ("euler.rpy_from_matrix", _rpy_no_lock_branch, "exact lock"),
     ("euler.rpy_from_matrix",
      lambda R: ([0.0, -np.sign(R[2, 0]) * np.pi / 2, np.arctan2(-R[0, 1], R[1, 1])]
