@@ -274,7 +274,8 @@ def test_csv_one_row_per_student_with_notes(graded):
     by = {r["student"]: r for r in rows}
     students = sorted(p.name for p in graded["subs"].iterdir() if p.is_dir())
     assert sorted(by) == students
-    assert list(rows[0])[:1] == ["student"] and list(rows[0])[-3:] == ["total", "max", "notes"]
+    assert list(rows[0])[:1] == ["student"] and list(rows[0])[-4:] == ["total", "max", "notes", "review"]
+    assert by["perfect"]["review"] == "" and by["empty"]["review"] == ""
     assert set(REGISTRY) <= set(rows[0])
     total = sum(e.points for e in REGISTRY.values())
     assert float(by["perfect"]["total"]) == float(by["perfect"]["max"]) == total

@@ -15,7 +15,7 @@ from pathlib import Path
 
 import nbformat
 import pytest
-from test_grading import CELL_TIMEOUT, NOTEBOOKS, _check_index, insert_after_check, source
+from test_grading import CELL_TIMEOUT, NOTEBOOKS, _check_index, insert_after_check, replace_answer, source
 
 from orientlab.grading import grade
 from orientlab.grading.sandbox import INSTALL_HINT, bwrap
@@ -97,6 +97,9 @@ def hostile(tmp_path_factory):
         "import os\npids = [p for p in os.listdir('/proc') if p.isdigit()]\nfor p in pids:\n"
         "    try:\n        open(f'/proc/{p}/fd/2', 'w').write('\\x1b]0;pwned\\x07')\n"
         "    except OSError:\n        pass\nblocked = len(pids) < 30"))
+    put("delegate", replace_answer(source(NB), "R_x", "R_x = S.rot_x()"))
+    put("patcher", insert_after_check(source(NB), "R_x", "import json\njson.dumps = lambda *a, **k: '{}'"))
+    put("history", insert_after_check(source(NB), "R_x", "last = In[-1]"))
     put("whoami", attack("import os\nblocked = os.getuid() == 65534 and not os.path.exists("
                          f"{str(home)!r} + '/.bashrc')"))
     out = base / "out"
@@ -144,6 +147,16 @@ def test_killing_and_fork_bombs_change_nothing_recorded(hostile):
     assert hostile["scores"][("forkbomb", "principal.rot_y")] == 1, "no process limit in the sandbox"
     rows = {r["student"] for r in csv.DictReader((hostile["out"] / "grades.csv").open())}
     assert {"honest", "killer", "forkbomb", "daemon"} <= rows
+
+
+def test_forgery_is_flagged_for_review_and_keeps_its_score(hostile):
+    rows = {r["student"]: r for r in csv.DictReader((hostile["out"] / "grades.csv").open())}
+    assert "calls orientlab's own rot_x" in rows["delegate"]["review"]
+    assert "replaces a json function" in rows["patcher"]["review"]
+    assert "reads the input history" in rows["history"]["review"]
+    assert rows["honest"]["review"] == "" and rows["network"]["review"] == ""
+    assert rows["delegate"]["principal.rot_x"] == "1"          # flagged, not re-scored
+    assert hostile["summary"]["review"] == 3
 
 
 def test_grade_refuses_without_bubblewrap_unless_told(tmp_path, monkeypatch):

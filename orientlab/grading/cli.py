@@ -83,7 +83,8 @@ def main(argv=None) -> int:
                                  memory=args.memory, force=args.force, secret=args.secret,
                                  sandbox=args.sandbox)
             print(f"graded {summary['graded']} notebooks ({summary['skipped']} unchanged, skipped; "
-                  f"{summary['problems']} with problems); gradebook {args.db}, CSV {args.csv}")
+                  f"{summary['problems']} with problems; {summary.get('review', 0)} flagged for "
+                  f"review, see the CSV's review column); gradebook {args.db}, CSV {args.csv}")
     except (release.ReleaseError, grade.GradingError) as exc:
         print(f"orientlab {args.command}: error: {exc}", file=sys.stderr)
         return 2

@@ -46,18 +46,22 @@ def safe_filename(name: str) -> str:
 
 
 def export_csv(conn, path: Path) -> None:
-    """One row per student: id, one column per exercise, total, max, notes."""
+    """One row per student: id, one column per exercise, total, max, notes, and ``review`` (what a
+    person should look at: signs of forgery the grader found in the source)."""
     ids = list(REGISTRY)
     maxima = {ex.id: float(ex.points) for ex in REGISTRY.values()}
     buf = io.StringIO()
     w = csv.writer(buf)
-    w.writerow(["student", *ids, "total", "max", "notes"])
+    w.writerow(["student", *ids, "total", "max", "notes", "review"])
     for student, by_ex in gradebook.scores(conn).items():
-        notes = [f"{s['notebook']}: {s['reason']}" for s in gradebook.submissions(conn, student)
-                 if s["reason"]]
+        notes, review = [], []
+        for s in gradebook.submissions(conn, student):
+            for part in filter(None, (p.strip() for p in (s["reason"] or "").split("; "))):
+                (review if part.startswith("review: ") else notes).append(
+                    f"{s['notebook']}: {part.removeprefix('review: ')}")
         row = [by_ex.get(i, 0.0) for i in ids]
         w.writerow([csv_cell(student), *[f"{v:g}" for v in row], f"{sum(row):g}",
-                    f"{sum(maxima.values()):g}", csv_cell("; ".join(notes))])
+                    f"{sum(maxima.values()):g}", csv_cell("; ".join(notes)), csv_cell("; ".join(review))])
     write_atomic(path, buf.getvalue())
 
 

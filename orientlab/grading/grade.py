@@ -30,6 +30,7 @@ from .exports import export_csv, export_feedback, export_gradescope, printable
 from .kernel import notebook_exercises, read_regular, run_notebook
 from .sandbox import INSTALL_HINT, bwrap
 from .secret import DEFAULT_SECRET, SecretError, load_or_create
+from .tamper import scan
 
 DEFAULTS = {
     "db": "gradebook.sqlite",
@@ -47,6 +48,8 @@ DEFAULTS = {
 
 #: Largest submitted notebook read (bytes).
 MAX_NOTEBOOK_BYTES = 20 * 1024 * 1024
+#: How a submission flagged for review starts its reason (CSV column "review").
+REVIEW = "review: "
 #: Statuses that a re-run grades again even when the file is unchanged (the grader failed, not
 #: the student).
 RETRY = ("error",)
@@ -112,21 +115,25 @@ def grade_notebook(student: str, notebook: str, path: str | None, sha256: str | 
         return {**base, "status": "invalid-file", "reason": f"not a valid notebook ({printable(text)})",
                 "results": [_zero(ex, "invalid", "The notebook file could not be read.")
                             for ex in exercises]}
+    flags = scan(nb, exercises)
+    review = REVIEW + ", ".join(flags) if flags else ""
     try:
         report = run_notebook(nb, Path(path).parent, exercises, cell_timeout=options["cell_timeout"],
                               timeout=options["timeout"], memory_mb=options["memory"],
                               secret=options.get("secret"), sandboxed=options.get("sandbox", False),
                               notebook_name=notebook)
     except Exception as exc:  # noqa: BLE001 - the grader must go on
-        return {**base, "status": "error",
-                "reason": printable(f"could not run ({type(exc).__name__}: {exc})", 300),
+        why = printable(f"could not run ({type(exc).__name__}: {exc})", 300)
+        return {**base, "status": "error", "reason": "; ".join(filter(None, [why, review])),
+                "review": bool(flags),
                 "results": [_zero(ex, "invalid", "Not graded: the notebook could not be run.")
                             for ex in exercises]}
     reason = "; ".join(dict.fromkeys(report.reasons))
     results = judge_payload(exercises, report.payload, reason, options.get("secret"))
     status = "graded" if not report.reasons else "partial"
-    return {**base, "status": status, "reason": reason, "results": results,
-            "seconds": round(report.seconds, 2)}
+    reason = "; ".join(filter(None, [reason, review]))   # a flagged score stands; a person looks
+    return {**base, "status": status, "reason": printable(reason, 2000), "results": results,
+            "seconds": round(report.seconds, 2), "review": bool(flags)}
 
 
 def collect(submissions: Path) -> list[tuple[str, str, str | None, str | None]]:
@@ -263,12 +270,13 @@ def main(*, submissions, db=DEFAULTS["db"], csv=DEFAULTS["csv"], feedback=DEFAUL
             continue
         tasks.append((student, notebook, path, digest, options, data, problem))
     bar = Progress(len(tasks), progress_stream)
-    problems = 0
+    problems = review = 0
 
     def store(rec):
-        nonlocal problems
+        nonlocal problems, review
         failed = rec["status"] != "graded"
         problems += failed
+        review += bool(rec.get("review"))
         gradebook.record(conn, student=rec["student"], notebook=rec["notebook"], path=rec["path"],
                          sha256=rec["sha256"], status=rec["status"], reason=rec["reason"],
                          results=rec["results"], seconds=rec["seconds"])
@@ -285,7 +293,7 @@ def main(*, submissions, db=DEFAULTS["db"], csv=DEFAULTS["csv"], feedback=DEFAUL
     if gradescope:
         export_gradescope(conn, Path(gradescope))
     conn.close()
-    return {"graded": len(tasks), "skipped": skipped, "problems": problems}
+    return {"graded": len(tasks), "skipped": skipped, "problems": problems, "review": review}
 
 
 def _failed_record(task, why):
