@@ -16,8 +16,10 @@ from .base import (
     draw_angle,
     draw_axis,
     draw_rotation,
+    nan_at,
     rotations,
     tagged,
+    wrong_at,
 )
 
 
@@ -60,18 +62,6 @@ def _draw_axis_angle_of(rng):
         return (draw_rotation(rng),)
     angle = np.pi - 10.0 ** rng.uniform(-12, -2) if u < 0.75 else 10.0 ** rng.uniform(-10, -2)
     return (ol.matrix_from_axis_angle(draw_axis(rng), angle),)
-
-
-def _nan_at(tag):
-    def test(outputs, probes, wrong):
-        return any(not np.isfinite(o).all() and tag in p.tags for o, p in zip(outputs, probes, strict=True))
-    return test
-
-
-def _wrong_at(tag):
-    def test(outputs, probes, wrong):
-        return any(w and tag in p.tags for w, p in zip(wrong, probes, strict=True))
-    return test
 
 
 def _rodrigues_raw_axis(axis, angle):
@@ -125,18 +115,18 @@ EXERCISES = [
                       "Your function returns NaN (or inf) for the identity (angle 0): there "
                       "R - R^T = 0 and sin(φ) = 0. Any unit axis with angle 0 is right: return "
                       "one (e.g. [1, 0, 0]) when the angle is 0.",
-                      test=_nan_at("identity"), where=tagged("identity"),
+                      test=nan_at("identity"), where=tagged("identity"),
                       hint="Test for φ == 0 (or a tiny sin φ) before dividing by it."),
             Diagnosis("nan at pi",
                       "Your function returns NaN (or inf) at angle π: there R - R^T = 0, so "
                       "dividing by sin(φ) fails. At φ = π, R + 1 = 2 v v^T: its largest "
-                      "column is along the axis.", test=_nan_at("pi"), where=tagged("pi"),
+                      "column is along the axis.", test=nan_at("pi"), where=tagged("pi"),
                       hint="At φ = π, R = 2 v v^T - 1: the largest column of R + 1 points along v."),
             Diagnosis("wrong at pi",
                       "Right for ordinary rotations, wrong at (or very near) angle π: there "
                       "R - R^T is almost 0, so (R - R^T) / (2 sin φ) is rounding noise. Use the "
                       "symmetric part there: R + R^T - 2 cos(φ) 1 = 2 (1 - cos φ) v v^T.",
-                      test=_wrong_at("pi"), where=tagged("pi"),
+                      test=wrong_at("pi"), where=tagged("pi"),
                       hint="At φ = π, R = 2 v v^T - 1: the largest column of R + 1 points along v."),
             Diagnosis("unnormalised axis",
                       "Your axis is not a unit vector (sin(φ) v or 2 sin(φ) v, say): divide it by "

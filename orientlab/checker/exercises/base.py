@@ -150,6 +150,28 @@ def tagged(*tags) -> frozenset:
     return frozenset(tags)
 
 
+# --- predicates on outputs shared by several exercises (Diagnosis.test) --------------------------
+
+def wrong_at(tag):
+    """Some output is wrong at a probe tagged ``tag``."""
+    def test(outputs, probes, wrong):
+        return any(w and tag in p.tags for w, p in zip(wrong, probes, strict=True))
+    return test
+
+
+def nan_at(*tags):
+    """Some output is NaN or inf at a probe with one of ``tags``."""
+    def test(outputs, probes, wrong):
+        return any(not np.isfinite(o).all() and p.tags & set(tags)
+                   for o, p in zip(outputs, probes, strict=True))
+    return test
+
+
+def not_orthonormal(outputs, probes, wrong):
+    """Some (finite) output matrix is not orthonormal."""
+    return any(np.isfinite(o).all() and np.abs(o.T @ o - np.eye(3)).max() > 1e-6 for o in outputs)
+
+
 # --- factories for the recurring mistakes ----------------------------------------------------
 
 def transposed_output(message, hint=""):

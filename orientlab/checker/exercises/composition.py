@@ -11,6 +11,7 @@ from .base import (
     Exercise,
     Probe,
     draw_rotation,
+    not_orthonormal,
     public_rng,
     reversed_order,
     rotations,
@@ -71,10 +72,6 @@ def _reflection_output(outputs, probes, wrong):
     """An orthonormal result with det -1 for some input: U V^T without the det fix."""
     return any(np.isfinite(o).all() and np.linalg.det(o) < 0
                and np.abs(o.T @ o - np.eye(3)).max() <= 1e-6 for o in outputs)
-
-
-def _not_orthonormal(outputs, probes, wrong):
-    return any(np.isfinite(o).all() and np.abs(o.T @ o - np.eye(3)).max() > 1e-6 for o in outputs)
 
 
 def _rotation_not_nearest(outputs, probes, wrong):
@@ -159,7 +156,7 @@ EXERCISES = [
                       hint="Check np.linalg.det of your result for an input close to a reflection."),
             Diagnosis("not orthonormal",
                       "Your result is not orthonormal (R^T R is not the identity), so it is not "
-                      "a rotation. Take the SVD M = U S V^T and drop S.", test=_not_orthonormal,
+                      "a rotation. Take the SVD M = U S V^T and drop S.", test=not_orthonormal,
                       hint="np.linalg.svd(M) returns U, S and V^T (already transposed)."),
             Diagnosis("V for V^T",
                       "You transposed V^T once more: np.linalg.svd returns U, S and V^T (already "

@@ -8,7 +8,18 @@ import numpy as np
 
 import orientlab as ol
 
-from .base import Diagnosis, Exercise, Probe, degrees_output, draw_rotation, reversed_order, rotations, tagged
+from .base import (
+    Diagnosis,
+    Exercise,
+    Probe,
+    degrees_output,
+    draw_rotation,
+    nan_at,
+    reversed_order,
+    rotations,
+    tagged,
+    wrong_at,
+)
 
 
 def _sym():
@@ -72,17 +83,6 @@ def _euler_xyz(R):
         return ol.euler_from_matrix(R, "XYZ")
 
 
-def _nan_at_lock(outputs, probes, wrong):
-    return any(np.isnan(o).any() and p.tags & {"exact lock", "near lock"}
-               for o, p in zip(outputs, probes, strict=True))
-
-
-def _wrong_at(tag):
-    def test(outputs, probes, wrong):
-        return any(w and tag in p.tags for w, p in zip(wrong, probes, strict=True))
-    return test
-
-
 def _swap(o, *args):
     return o[::-1].copy()
 
@@ -132,7 +132,7 @@ EXERCISES = [
                       "Your function returns NaN at (or next to) gimbal lock (pitch = ±90 degrees). "
                       "There roll and yaw are not unique; any pair with the right combination is "
                       "correct, so set one of them (e.g. roll = 0) and solve for the other with atan2.",
-                      test=_nan_at_lock, where=tagged("exact lock", "near lock"),
+                      test=nan_at("exact lock", "near lock"), where=tagged("exact lock", "near lock"),
                       hint="At gimbal lock r11 = r21 = r32 = r33 = 0: atan2(0, 0) tells you nothing."),
             Diagnosis("swapped angles",
                       "You returned (yaw, pitch, roll); the order asked for is (roll, pitch, yaw).",
@@ -154,7 +154,7 @@ EXERCISES = [
                       "r11 = r21 = 0, so atan2(r32, r33) and atan2(r21, r11) are atan2(0, 0) = 0 "
                       "and the matrix you return is not R. At the lock set roll = 0 and take yaw "
                       "from the entries that still hold it (r12, r22).",
-                      test=_wrong_at("exact lock"), where=tagged("exact lock"),
+                      test=wrong_at("exact lock"), where=tagged("exact lock"),
                       hint="At pitch = +90 degrees, R = [[0, sin(r - y), cos(r - y)], "
                            "[0, cos(r - y), -sin(r - y)], [-1, 0, 0]]."),
             Diagnosis("snaps near lock",
@@ -162,7 +162,7 @@ EXERCISES = [
                       "from ±90 degrees): your function treats a rotation near the lock as locked, "
                       "and the matrix of the angles you return is not R. Only take the lock branch "
                       "when cos(pitch) is exactly 0 (or use atan2 throughout).",
-                      test=_wrong_at("near lock"), where=tagged("near lock"),
+                      test=wrong_at("near lock"), where=tagged("near lock"),
                       hint="Pitch from atan2(-r31, sqrt(r11^2 + r21^2)) is accurate next to the lock."),
         ),
         hints=("r31 = -sin(θ2); use atan2 on pairs of entries for θ1 and θ3.",

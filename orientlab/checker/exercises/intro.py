@@ -6,7 +6,7 @@ import numpy as np
 
 import orientlab as ol
 
-from .base import Diagnosis, Exercise, Probe
+from .base import Diagnosis, Exercise, Probe, not_orthonormal
 
 
 def _value_probe():
@@ -21,10 +21,6 @@ def _det_plus(outputs, probes, wrong):
     return ol.is_rotation_matrix(outputs[0])
 
 
-def _not_orthonormal(outputs, probes, wrong):
-    return any(np.isfinite(o).all() and np.abs(o.T @ o - np.eye(3)).max() > 1e-6 for o in outputs)
-
-
 EXERCISES = [
     Exercise(
         id="intro.identity", notebook="00-how-this-workbook-works", variable="I", points=0,
@@ -32,7 +28,7 @@ EXERCISES = [
         reference=lambda: np.eye(3), output="matrix", probes=_value_probe,
         section="Your first exercise",
         diagnoses=(Diagnosis("not orthonormal", "This matrix is not a rotation: R^T R must be 1.",
-                             test=_not_orthonormal),),
+                             test=not_orthonormal),),
         hints=("The matrix that rotates nothing sends every basis vector to itself: its columns "
                "are e_x, e_y and e_z.",),
     ),
@@ -45,7 +41,7 @@ EXERCISES = [
             Diagnosis("rotation", "This matrix is orthonormal with det = +1: a rotation, not a "
                       "reflection. Flip the sign of one column.", test=_det_plus),
             Diagnosis("not orthonormal", "This matrix is not orthonormal: R R^T is not the identity, "
-                      "so its det says nothing about reflections yet.", test=_not_orthonormal),
+                      "so its det says nothing about reflections yet.", test=not_orthonormal),
         ),
         hints=("A mirror in the xy plane sends z to -z.",),
     ),
