@@ -68,6 +68,15 @@ def _variant_outputs(diag, probes):
 
 # --- diagnosing ---------------------------------------------------------------------------
 
+def _repaired(diag, outputs, probes) -> list | None:
+    """The outputs with ``diag``'s mistake undone, or None where the repair is undefined."""
+    try:
+        return [np.asarray(_quiet(diag.repair, o, *p.args), float).reshape(o.shape)
+                for o, p in zip(outputs, probes, strict=True)]
+    except Exception:  # noqa: BLE001 - a repair undefined on these outputs
+        return None
+
+
 def _covered(ex, diag, outputs, probes, refs, wrong) -> set | None:
     """The indices of the wrong outputs that ``diag`` accounts for, or None if it does not apply."""
     out = output_of(ex)
@@ -83,10 +92,8 @@ def _covered(ex, diag, outputs, probes, refs, wrong) -> set | None:
             return None
         return {i for i in bad if probes[i].tags & diag.where} if diag.where else bad
     if diag.repair is not None:
-        try:
-            repaired = [np.asarray(_quiet(diag.repair, o, *p.args), float).reshape(o.shape)
-                        for o, p in zip(outputs, probes, strict=True)]
-        except Exception:  # noqa: BLE001
+        repaired = _repaired(diag, outputs, probes)
+        if repaired is None:
             return None
         fixed = {i for i in bad if out.same(repaired[i], refs[i])}
         return fixed if fixed == bad else None
@@ -131,10 +138,8 @@ def _diagnose(ex, outputs, probes, refs, wrong):
     for first in ex.diagnoses:
         if first.repair is None:
             continue
-        try:
-            repaired = [np.asarray(_quiet(first.repair, o, *p.args), float).reshape(o.shape)
-                        for o, p in zip(outputs, probes, strict=True)]
-        except Exception:  # noqa: BLE001
+        repaired = _repaired(first, outputs, probes)
+        if repaired is None:
             continue
         still = [not out.same(r, ref) for r, ref in zip(repaired, refs, strict=True)]
         if still == list(wrong):
@@ -289,6 +294,17 @@ def judge(ex: Exercise, item, *, probes=None, attempt: int = 0, secret: bytes | 
 
 # --- the student's entry point --------------------------------------------------------
 
+def _read_and_judge(ex: Exercise, answer, attempt: int = 0) -> Result:
+    """Read ``answer`` here on the public inputs, then judge it: the notebook half of the path."""
+    probes = ex.all_probes()
+    try:
+        item = read_answer(answer, ex.kind, [p.args for p in probes])
+    except Exception as exc:  # noqa: BLE001 - e.g. no process could be forked
+        item = {"invalid": f"the answer could not be read ({type(exc).__name__})"}
+    return judge(ex, item, probes=probes, attempt=attempt)
+
+
+
 def check(exercise_id: str, answer) -> Result:
     """Check a student's answer to one exercise.
 
@@ -324,12 +340,7 @@ def check(exercise_id: str, answer) -> Result:
     """
     ex = _exercise(exercise_id)
     attempt = _attempts.get(ex.id, 0) + 1
-    probes = ex.all_probes()
-    try:
-        item = read_answer(answer, ex.kind, [p.args for p in probes])
-    except Exception as exc:  # noqa: BLE001 - e.g. no process could be forked
-        item = {"invalid": f"the answer could not be read ({type(exc).__name__})"}
-    res = judge(ex, item, probes=probes, attempt=attempt)
+    res = _read_and_judge(ex, answer, attempt)
     if res.status == "incorrect":
         _attempts[ex.id] = attempt
     expected = os.environ.get("ORIENTLAB_EXPECT")
@@ -340,13 +351,7 @@ def check(exercise_id: str, answer) -> Result:
 
 def quiet_check(exercise_id: str, answer) -> Result:
     """:func:`check` without counting an attempt or honouring ``ORIENTLAB_EXPECT``."""
-    ex = _exercise(exercise_id)
-    probes = ex.all_probes()
-    try:
-        item = read_answer(answer, ex.kind, [p.args for p in probes])
-    except Exception as exc:  # noqa: BLE001
-        item = {"invalid": f"the answer could not be read ({type(exc).__name__})"}
-    return judge(ex, item, probes=probes)
+    return _read_and_judge(_exercise(exercise_id), answer)
 
 
 def exercises() -> list[dict]:
