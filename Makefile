@@ -27,10 +27,17 @@ $(STAMP): pyproject.toml requirements.txt
 
 venv: $(STAMP)
 
+# JupyterLab settings of this workbook: widget state is saved with the notebook, so a notebook
+# reopened later shows its sliders instead of "Error displaying widget: model not found".
+LAB_OVERRIDES := $(VENV)/share/jupyter/lab/settings/overrides.json
+$(LAB_OVERRIDES): $(STAMP) Makefile
+	mkdir -p $(dir $@)
+	echo '{"@jupyter-widgets/jupyterlab-manager:plugin": {"saveState": true}}' > $@
+
 # LAB_ARGS for extra JupyterLab options, e.g. make lab LAB_ARGS="--ip=0.0.0.0 --port=8890";
 # LAB_DIR for the folder it opens (the browser test opens a practice copy this way).
 LAB_DIR ?= notebooks
-lab: $(STAMP)
+lab: $(STAMP) $(LAB_OVERRIDES)
 	$(BIN)/jupyter lab --notebook-dir=$(LAB_DIR) --ServerApp.open_browser=False $(ROOT_FLAG) $(LAB_ARGS)
 
 # A working copy without the solutions, for studying on your own: made once, never overwritten.

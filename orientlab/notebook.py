@@ -43,5 +43,25 @@ def reveal(exercise_id: str, answer, *shown):
         return _Hidden(exercise_id, ol.checker.REGISTRY[exercise_id].variable)
     return shown[0] if len(shown) == 1 else shown
 
+
+def _figures_with_alt_text() -> None:
+    """Show every matplotlib figure as :func:`orientlab.plot.figure_bundle` (an image with alt
+    text) instead of a bare PNG; rendered once. Outside IPython, nothing to do."""
+    from IPython import get_ipython
+    from IPython.display import publish_display_data
+
+    shell = get_ipython()
+    if shell is None:
+        return
+
+    def show(fig):
+        publish_display_data(plot.figure_bundle(fig))
+        return True
+
+    shell.display_formatter.ipython_display_formatter.for_type_by_name(
+        "matplotlib.figure", "Figure", show)
+
+
 np.set_printoptions(precision=4, suppress=True)
 sp.init_printing(use_latex="mathjax")
+_figures_with_alt_text()

@@ -13,9 +13,84 @@ import numpy as np
 
 from ._arrays import as_matrix, as_vector
 
-__all__ = ["draw_frame", "draw_frames", "draw_point", "draw_rotation_axis", "new_axes", "rpy_explorer"]
+__all__ = ["alt_text", "draw_frame", "draw_frames", "draw_point", "draw_rotation_axis", "new_axes",
+           "rpy_explorer"]
 
 AXIS_COLORS = ("tab:red", "tab:green", "tab:blue")
+# Where a label may sit along its arrow (times the arrow's length), tried in this order until it
+# overlaps no label already on the axis; two frames that coincide then keep readable labels.
+LABEL_STEPS = (1.12, 1.32, 0.78, 1.52, 0.58)
+LABEL_GAP_PX = 2.0
+
+
+def _vec(v) -> str:
+    return "(" + ", ".join(f"{x:.2f}" for x in np.asarray(v, dtype=float) + 0.0) + ")"
+
+
+def _describe(ax, text: str):
+    """Add a sentence to the axis's description, read by :func:`alt_text`."""
+    ax.__dict__.setdefault("_orientlab_alt", []).append(text)
+
+
+def _label_box(ax, point, text: str, fontsize: float):
+    """The label's box in display pixels (x0, y0, x1, y1), centred on the projected ``point``."""
+    from matplotlib.font_manager import FontProperties
+    from matplotlib.textpath import TextToPath
+    from mpl_toolkits.mplot3d import proj3d
+
+    x, y, _ = proj3d.proj_transform(*point, ax.get_proj())
+    cx, cy = ax.transData.transform((x, y))
+    w, h, _ = TextToPath().get_text_width_height_descent(text, FontProperties(size=fontsize),
+                                                         ismath="$" in text)
+    w, h = (w * ax.figure.dpi / 72 / 2 + LABEL_GAP_PX, h * ax.figure.dpi / 72 / 2 + LABEL_GAP_PX)
+    return (cx - w, cy - h, cx + w, cy + h)
+
+
+def _place_label(ax, anchor, direction, text: str, color: str):
+    """Write ``text`` at ``anchor + s * direction`` for the first step s in LABEL_STEPS whose box
+    overlaps no label already placed on ``ax`` (the first step if every one does)."""
+    import matplotlib
+
+    fontsize = matplotlib.rcParams["font.size"]
+    placed = ax.__dict__.setdefault("_orientlab_boxes", [])
+    anchor, direction = np.asarray(anchor, float), np.asarray(direction, float)
+    choice = None
+    for step in LABEL_STEPS:
+        box = _label_box(ax, anchor + step * direction, text, fontsize)
+        if not any(box[0] < b[2] and b[0] < box[2] and box[1] < b[3] and b[1] < box[3] for b in placed):
+            choice = (step, box)
+            break
+    step, box = choice or (LABEL_STEPS[0], _label_box(ax, anchor + LABEL_STEPS[0] * direction, text,
+                                                       fontsize))
+    placed.append(box)
+    return ax.text(*(anchor + step * direction), text, color=color, ha="center", va="center",
+                   fontsize=fontsize)
+
+
+def alt_text(fig) -> str:
+    """A description of ``fig`` in words, for a screen reader (the figure's alt text).
+
+    Frames, points and rotation axes drawn by this module describe themselves with their numbers
+    ("frame b: x_b points to (0.87, 0.50, 0.00), ..."); any other plot is described by its titles,
+    axis labels and legend.
+    """
+    panels = []
+    axes = fig.get_axes()
+    for k, ax in enumerate(axes):
+        words = [f"panel {k + 1} of {len(axes)}" if len(axes) > 1 else "picture"]
+        if ax.get_title():
+            words[0] += f" '{ax.get_title()}'"
+        parts = list(ax.__dict__.get("_orientlab_alt", []))
+        if not parts:
+            labels = [lab for lab in (ax.get_xlabel(), ax.get_ylabel()) if lab]
+            if labels:
+                parts.append("plot of " + " against ".join(reversed(labels)))
+            lines = [ln.get_label() for ln in ax.get_lines() if not ln.get_label().startswith("_")]
+            if lines:
+                parts.append("lines: " + ", ".join(lines))
+        panels.append(words[0] + (": " + "; ".join(parts) if parts else ""))
+    text = ". ".join(panels) + "." if panels else "An empty figure."
+    return text.replace("$", "").replace("\\", "")
 
 
 def new_axes(ax=None, limit: float = 1.2, title: str | None = None, ned: bool = False):
@@ -42,6 +117,7 @@ def new_axes(ax=None, limit: float = 1.2, title: str | None = None, ned: bool = 
         ax.set_xlabel("x (north)")
         ax.set_ylabel("y (east)")
         ax.set_zlabel("z (down)")
+        _describe(ax, "axes north, east, down (z drawn pointing down)")
     if title:
         ax.set_title(title)
     return ax
@@ -74,8 +150,11 @@ def draw_frame(R=None, ax=None, origin=(0.0, 0.0, 0.0), label: str = "", scale: 
     for i, (name, color) in enumerate(zip("xyz", AXIS_COLORS, strict=True)):
         d = scale * R[:, i]
         ax.quiver(*o, *d, color=color, alpha=alpha, linestyle=linestyle, arrow_length_ratio=0.12)
-        text = f"${name}_{{{label}}}$" if label else f"${name}$"
-        ax.text(*(o + 1.1 * d), text, color=color)
+        _place_label(ax, o, d, f"${name}_{{{label}}}$" if label else f"${name}$", color)
+    names = [f"{n}_{label}" if label else n for n in "xyz"]
+    where = f" at {_vec(o)}" if np.any(o) else ""
+    _describe(ax, (f"frame {label}" if label else "a frame") + where + ": " + ", ".join(
+        f"{n} points to {_vec(R[:, i])}" for i, n in enumerate(names)))
     return ax
 
 
@@ -127,8 +206,10 @@ def draw_point(x, ax=None, label: str = "", color: str = "black", image=None):
     x = as_vector(x, "x")
     ax = new_axes(ax) if ax is None else ax
     ax.scatter(*x, color=color, s=30)
+    up = np.array([0.0, 0.0, 0.2])
     if label:
-        ax.text(*(x * 0.8 + np.array([0.0, 0.0, 0.25])), label, color=color)
+        _place_label(ax, x, up, label, color)
+    _describe(ax, f"point {label} at {_vec(x)}" if label else f"a point at {_vec(x)}")
     if image is not None:
         y = as_vector(image, "image")
         ax.scatter(*y, color=color, marker="^", s=40)
@@ -140,7 +221,8 @@ def draw_point(x, ax=None, label: str = "", color: str = "black", image=None):
         path = np.where(n > 1e-12, path / np.where(n > 1e-12, n, 1) * r, path)
         ax.plot(*path.T, ":", color=color)
         if label:
-            ax.text(*(y * 0.8 + np.array([0.0, 0.0, 0.25])), label + "'", color=color)
+            _place_label(ax, y, up, label + "'", color)
+        _describe(ax, f"moved to {_vec(y)} (dotted arc)")
     return ax
 
 
@@ -153,8 +235,34 @@ def draw_rotation_axis(R, ax=None, label: str = ""):
     draw_frame(np.eye(3), ax, alpha=0.3)
     draw_frame(R, ax, label=label)
     ax.plot(*np.stack([-1.3 * axis, 1.3 * axis]).T, color="black", linewidth=2)
-    ax.text(*(1.35 * axis), "v", color="black")
+    _place_label(ax, np.zeros(3), 1.3 * axis, "v", "black")
+    _describe(ax, f"rotation axis v = {_vec(axis)} (black line), angle {np.degrees(angle):.1f} deg")
     return ax
+
+
+def figure_bundle(fig) -> dict:
+    """``fig`` as a display bundle: the PNG, an ``<img>`` with :func:`alt_text` (JupyterLab shows
+    this one; a screen reader reads its alt text) and the alt text as plain text."""
+    import base64
+    import html
+    import io
+
+    buf = io.BytesIO()
+    fig.canvas.print_figure(buf, format="png", bbox_inches="tight", facecolor="white")
+    png = base64.b64encode(buf.getvalue()).decode("ascii")
+    alt = alt_text(fig)
+    return {"image/png": png, "text/plain": alt,
+            "text/html": f'<img src="data:image/png;base64,{png}" alt="{html.escape(alt)}">'}
+
+
+def _live_kernel() -> bool:
+    try:
+        import ipywidgets  # noqa: F401
+        from IPython import get_ipython
+    except ImportError:
+        return False
+    shell = get_ipython()
+    return shell is not None and hasattr(shell, "kernel")
 
 
 def rpy_explorer(roll: float = 0.0, pitch: float = 0.0, yaw: float = 0.0, ned: bool = True):
@@ -163,32 +271,45 @@ def rpy_explorer(roll: float = 0.0, pitch: float = 0.0, yaw: float = 0.0, ned: b
     Drawn in North-East-Down by default (z down, as the lecture's navigation frame), so a positive
     pitch shows the nose (x_b) going up.
 
-    Needs ipywidgets in a live notebook; without it (or when executed headless, as in
-    CI) draws the frame once for the given angles and returns None.
+    The picture is an ordinary image output that the sliders update in place, so a saved notebook,
+    or one executed headless (nbclient, nbval), keeps the last picture. Outside a kernel (a script)
+    the frame is drawn once for the given angles. Returns None.
     """
+    import matplotlib.pyplot as plt
+
     from .euler import matrix_from_rpy
 
-    def show(roll=roll, pitch=pitch, yaw=yaw):
-        import matplotlib.pyplot as plt
-
+    def draw(roll, pitch, yaw):
         R = matrix_from_rpy(roll, pitch, yaw, degrees=True)
         ax = new_axes(title=f"roll {roll:.0f}, pitch {pitch:.0f}, yaw {yaw:.0f} deg", ned=ned)
         draw_frame(np.eye(3), ax, label="w", alpha=0.3)
         draw_frame(R, ax, label="b")
+        return ax.figure
+
+    if not _live_kernel():
+        draw(roll, pitch, yaw)
         plt.show()
-
-    try:
-        import ipywidgets as widgets
-        from IPython import get_ipython
-
-        kernel = get_ipython()
-        if kernel is None or not hasattr(kernel, "kernel"):
-            raise ImportError("no live kernel")
-    except ImportError:
-        show()
         return None
-    sliders = {name: widgets.FloatSlider(value=v, min=-180, max=180, step=1, description=name)
+    import ipywidgets as widgets
+    from IPython.display import display
+
+    def picture(**angles):
+        fig = draw(**angles)
+        try:
+            return figure_bundle(fig)
+        finally:
+            plt.close(fig)
+
+    sliders = {name: widgets.FloatSlider(value=v, min=-90 if name == "pitch" else -180,
+                                         max=90 if name == "pitch" else 180, step=1,
+                                         description=name, continuous_update=False)
                for name, v in (("roll", roll), ("pitch", pitch), ("yaw", yaw))}
-    sliders["pitch"].min, sliders["pitch"].max = -90, 90
-    widgets.interact(show, **sliders)
+    display(widgets.HBox(list(sliders.values())))
+    handle = display(picture(roll=roll, pitch=pitch, yaw=yaw), raw=True, display_id=True)
+
+    def redraw(_change):
+        handle.update(picture(**{name: s.value for name, s in sliders.items()}), raw=True)
+
+    for slider in sliders.values():
+        slider.observe(redraw, names="value")
     return None

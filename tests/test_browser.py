@@ -220,6 +220,7 @@ def _cells(page) -> list[dict]:
             errors: c.querySelectorAll('[data-mime-type="application/vnd.jupyter.error"],'
                                        + '.jp-OutputArea-output[data-mime-type*="stderr"]').length,
             images: c.querySelectorAll('.jp-OutputArea img').length,
+            alts: [...c.querySelectorAll('.jp-OutputArea img')].map(i => i.getAttribute('alt') || ''),
             widgets: c.querySelectorAll('.jp-OutputArea .widget-slider, .jp-OutputArea .jupyter-widgets')
                       .length,
             results: [...c.querySelectorAll('.orientlab-result')].map(r => {
@@ -272,6 +273,8 @@ def _check_notebook(page, name: str, verdict: str, errors: list):
         if "rpy_explorer" in c["source"]:
             assert c["widgets"] > 0, f"{name}: the roll-pitch-yaw sliders do not render"
         assert c["images"] > 0, f"{name}: no picture under {c['source'][:80]!r}"
+    for c in cells:
+        assert all(len(alt) > 20 for alt in c["alts"]), f"{name}: a picture without alt text {c['alts']}"
     assert not errors, f"{name}: the page logged JavaScript errors: {errors[:5]}"
 
 
@@ -320,3 +323,56 @@ def test_a_wrong_answer_typed_in_the_practice_copy_is_named(browser, practice, t
             page.close()
     finally:
         lab.close()
+
+
+def test_the_sliders_redraw_and_a_saved_notebook_keeps_its_picture(browser, practice, tmp_path):
+    """The roll-pitch-yaw sliders redraw the frame; saved and reopened with no kernel, the notebook
+    shows the last picture and its sliders, not "Error displaying widget: model not found"."""
+    work = tmp_path / "work"
+    shutil.copytree(practice, work)
+    name = "04-euler-angles"
+    lab = Lab(work, tmp_path / "lab", "JupyterLab Light")
+    find = "[...document.querySelectorAll('.jp-CodeCell')].find(c => /rpy_explorer\\(/.test(c.innerText))"
+    try:
+        page, errors = _open(browser, lab, name)
+        try:
+            _run_all(page)
+            cell = page.locator(".jp-CodeCell").filter(has_text="plot.rpy_explorer(")
+            alt = cell.locator(".jp-OutputArea img").first.get_attribute("alt")
+            assert "roll 20, pitch 10, yaw 45 deg" in alt
+            cell.locator(".widget-slider .noUi-handle").first.focus()
+            for _ in range(5):
+                page.keyboard.press("ArrowRight")
+            page.wait_for_function(
+                f"() => /roll 25, pitch 10, yaw 45 deg/.test({find}.querySelector('.jp-OutputArea img').alt)",
+                timeout=30_000)
+            log("  slider moved the picture to roll 25")
+            cell.scroll_into_view_if_needed()
+            page.screenshot(path=str(SHOTS / "slider-moved-04.png"))
+            page.keyboard.press("Control+s")
+            page.wait_for_function("() => !document.querySelector('.jp-mod-dirty')", timeout=30_000)
+            assert not errors, errors
+        finally:
+            page.close()
+        for kernel in json.load(urllib.request.urlopen(f"{lab.base}/api/kernels?token={lab.token}")):
+            urllib.request.urlopen(urllib.request.Request(
+                f"{lab.base}/api/kernels/{kernel['id']}?token={lab.token}", method="DELETE"))
+        log("  kernels shut down; reopen", name)
+        page, errors = _open(browser, lab, name)
+        try:
+            cell = page.locator(".jp-CodeCell").filter(has_text="plot.rpy_explorer(")
+            cell.locator(".jp-OutputArea img").first.wait_for(timeout=60_000)
+            page.wait_for_timeout(1500)
+            assert "model not found" not in cell.inner_text(), "the saved sliders are gone"
+            assert cell.locator(".widget-slider").count() == 3
+            alt = cell.locator(".jp-OutputArea img").first.get_attribute("alt")
+            assert "roll 25, pitch 10, yaw 45 deg" in alt
+            cell.scroll_into_view_if_needed()
+            page.screenshot(path=str(SHOTS / "reopened-04.png"))
+            assert not errors, errors
+        finally:
+            page.close()
+    finally:
+        lab.close()
+    saved = nbformat.read(work / f"{name}.ipynb", as_version=4)
+    assert "application/vnd.jupyter.widget-state+json" in saved.metadata.get("widgets", {})

@@ -463,3 +463,10 @@ def test_expect_env_turns_a_mismatch_into_an_error(monkeypatch):
     monkeypatch.setenv("ORIENTLAB_EXPECT", "not-attempted")
     with pytest.raises(AssertionError, match="is correct"):
         ol.check("principal.rot_x", S.rot_x())
+
+
+def test_an_unknown_symbol_is_named_with_the_symbols_as_the_notebook_writes_them():
+    res = check("euler.rpy_matrix", sp.Matrix(3, 3, [sp.Symbol("phi")] * 9))
+    assert res.status == "invalid"
+    assert "uses phi; expected only θ1 (S.theta1), θ2 (S.theta2), θ3 (S.theta3)" in res.message
+    assert "theta1," not in res.message

@@ -68,3 +68,116 @@ def test_ned_axes_point_z_down_and_stay_right_handed():
     assert "down" in ax.get_zlabel()
     plain = plot.new_axes()
     assert not plain.zaxis_inverted()
+
+
+def _label_boxes(ax):
+    """The drawn labels' boxes in pixels, measured from the rendered figure: each 3D label at the
+    point Text3D.draw projects it to."""
+    import matplotlib.text as mtext
+    from mpl_toolkits.mplot3d import proj3d
+
+    fig = ax.figure
+    fig.canvas.draw()
+    renderer = fig.canvas.get_renderer()
+    boxes = []
+    for t in ax.texts:
+        x, y, _ = proj3d.proj_transform(*t.get_position_3d(), ax.M)
+        saved = t._x, t._y
+        t._x, t._y = x, y
+        try:
+            boxes.append((t.get_text(), mtext.Text.get_window_extent(t, renderer)))
+        finally:
+            t._x, t._y = saved
+    return boxes
+
+
+def _overlaps(ax):
+    boxes = _label_boxes(ax)
+    return [(a, b) for i, (a, box_a) in enumerate(boxes) for b, box_b in boxes[i + 1:]
+            if box_a.overlaps(box_b)]
+
+
+ANGLES = [(r, p, y) for r in (0, 20, 90) for p in (0, 10, 45, 90) for y in (0, 45, 90, 180)]
+
+
+@pytest.mark.parametrize("roll, pitch, yaw", ANGLES)
+def test_frame_labels_do_not_overlap_in_the_rpy_picture(roll, pitch, yaw):
+    """World and body frame on one axis, as rpy_explorer draws them (NED), at common angles,
+    including the identity where the two frames coincide."""
+    ax = plot.new_axes(ned=True)
+    plot.draw_frame(np.eye(3), ax, label="w", alpha=0.3)
+    plot.draw_frame(ol.matrix_from_rpy(roll, pitch, yaw, degrees=True), ax, label="b")
+    assert _overlaps(ax) == []
+
+
+@pytest.mark.parametrize("R", [np.eye(3), ol.rot_z(np.pi / 2), ol.rot_x(np.pi / 6), ol.rot_y(np.pi / 6),
+                               ol.rot_z(np.pi / 6), np.diag([1.0, 1.0, -1.0])],
+                         ids=["identity", "z90", "x30", "y30", "z30", "mirror"])
+def test_frame_labels_do_not_overlap_in_the_notebook_panels(R):
+    for ax in plot.draw_frames([R], labels=["b"]):
+        assert _overlaps(ax) == []
+
+
+def test_point_label_does_not_sit_on_a_frame_label():
+    """Notebook 03: p at x^a = (0, 1, 0) between frame a and frame b = Rz(90) a."""
+    ax = plot.draw_frame(np.eye(3), label="a", alpha=0.4)
+    plot.draw_frame(ol.rot_z(np.pi / 2), ax, label="b")
+    plot.draw_point([0.0, 1.0, 0.0], ax, label="p")
+    assert _overlaps(ax) == []
+
+
+def test_alt_text_says_what_is_drawn_with_its_numbers():
+    ax = plot.new_axes(title="two frames")
+    plot.draw_frame(np.eye(3), ax, label="w")
+    plot.draw_frame(ol.rot_z(np.pi / 2), ax, label="b")
+    plot.draw_point([1.0, 0, 0], ax, label="p")
+    text = plot.alt_text(ax.figure)
+    assert "'two frames'" in text
+    assert "frame b: x_b points to (0.00, 1.00, 0.00), y_b points to (-1.00, 0.00, 0.00)" in text
+    assert "point p at (1.00, 0.00, 0.00)" in text
+    assert "$" not in text
+
+
+def test_alt_text_of_an_ordinary_plot_names_its_axes_and_lines():
+    fig, ax = plt.subplots()
+    ax.plot([0, 1], [0, 1], label="float64")
+    ax.set_xlabel("n")
+    ax.set_ylabel("error")
+    ax.set_title("drift")
+    assert plot.alt_text(fig) == "picture 'drift': plot of error against n; lines: float64."
+
+
+def test_figure_bundle_carries_the_png_and_an_img_with_the_alt_text():
+    import base64
+
+    ax = plot.draw_frame(ol.rot_x(0.3), label="b")
+    bundle = plot.figure_bundle(ax.figure)
+    assert base64.b64decode(bundle["image/png"]).startswith(b"\x89PNG")
+    assert bundle["text/plain"] == plot.alt_text(ax.figure)
+    assert 'alt="picture: frame b: x_b points to' in bundle["text/html"]
+    assert bundle["image/png"] in bundle["text/html"]
+
+
+def test_rpy_explorer_run_headless_leaves_a_picture_and_its_sliders_state(tmp_path):
+    """Under nbclient (as nbval and the grader run notebooks) the explorer's output is an image
+    with alt text, not only `interactive(children=...)` text, and the sliders' state is saved."""
+    import html
+    import re
+
+    import nbclient
+    import nbformat
+
+    nb = nbformat.v4.new_notebook(cells=[
+        nbformat.v4.new_code_cell("from orientlab.notebook import *"),
+        nbformat.v4.new_code_cell("plot.rpy_explorer(roll=20, pitch=10, yaw=45)")])
+    nbclient.NotebookClient(nb, timeout=120, kernel_name="python3", resources={
+        "metadata": {"path": str(tmp_path)}}).execute()
+    outputs = nb.cells[1].outputs
+    pictures = [o for o in outputs if "image/png" in o.get("data", {})]
+    assert len(pictures) == 1
+    alt = html.unescape(re.search(r'alt="([^"]*)"', pictures[0].data["text/html"]).group(1))
+    assert alt.startswith("picture 'roll 20, pitch 10, yaw 45 deg': axes north, east, down")
+    sliders = [o for o in outputs if "application/vnd.jupyter.widget-view+json" in o.get("data", {})]
+    assert len(sliders) == 1
+    state = nb.metadata.widgets["application/vnd.jupyter.widget-state+json"]["state"]
+    assert sliders[0].data["application/vnd.jupyter.widget-view+json"]["model_id"] in state

@@ -31,6 +31,11 @@ PROOF_SECONDS = 1.5
 SAMPLE_TOL = 1e-9
 
 
+def _shown(name: str) -> str:
+    """A symbol's name as the notebooks write it: theta1 -> θ1, q0 stays q0."""
+    return name.replace("theta", "θ")
+
+
 def _symbols(ex):
     from orientlab import symbolic as S
     return {name: getattr(S, name) for name in ex.symbols}
@@ -168,7 +173,8 @@ def judge_tree(ex, tree, attempt=0, from_list=False, secret=None):
         return result(ex, "invalid", f"Expected {ex.expects}, got a {M.shape[0]}x{M.shape[1]} matrix.")
     unknown = sorted(str(s) for s in M.free_symbols if str(s) not in syms)
     if unknown:
-        msg = f"Your matrix uses {', '.join(unknown)}; expected only {', '.join(ex.symbols)}."
+        allowed = ", ".join(f"{_shown(n)} (S.{n})" for n in ex.symbols)
+        msg = f"Your matrix uses {', '.join(unknown)}; expected only {allowed}."
         if ex.unit_quaternion and "q4" in unknown:
             msg += (" The lecture's slide numbers the components q1..q4 with q1 the scalar; in this "
                     "workbook q = q0 + q1 i + q2 j + q3 k, so the scalar is q0.")

@@ -90,7 +90,7 @@ def _swap(o, *args):
 EXERCISES = [
     Exercise(
         id="euler.rpy_matrix", notebook="04-euler-angles", variable="R_rpy", points=2, kind="sympy",
-        expects="a 3x3 sympy Matrix in θ1, θ2, θ3: Rz(θ3) Ry(θ2) Rx(θ1)",
+        expects="a 3x3 sympy Matrix in θ1, θ2, θ3 (S.theta1, S.theta2, S.theta3): Rz(θ3) Ry(θ2) Rx(θ1)",
         reference=lambda: _sym().rpy_matrix(), symbols=("theta1", "theta2", "theta3"),
         section="The roll-pitch-yaw matrix", reference_calls=("S.rpy_matrix",),
         diagnoses=(

@@ -15,7 +15,7 @@ def _principal(axis):
 def _exercise(a):
     return Exercise(
         id=f"principal.rot_{a}", notebook="02-principal-rotations", variable=f"R_{a}", points=1,
-        kind="sympy", expects=f"a 3x3 sympy Matrix in the symbol theta: R_{a}(theta)",
+        kind="sympy", expects=f"a 3x3 sympy Matrix in the symbol θ (S.theta): R_{a}(θ)",
         reference=_principal(a), symbols=("theta",), section=f"R_{a}",
         reference_calls=(f"S.rot_{a}", "S.principal_rotation"),
         diagnoses=(
