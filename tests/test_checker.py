@@ -466,7 +466,7 @@ def test_expect_env_turns_a_mismatch_into_an_error(monkeypatch):
 
 
 def test_an_unknown_symbol_is_named_with_the_symbols_as_the_notebook_writes_them():
-    res = check("euler.rpy_matrix", sp.Matrix(3, 3, [sp.Symbol("phi")] * 9))
+    res = ol.check("euler.rpy_matrix", sp.Matrix(3, 3, [sp.Symbol("phi")] * 9))
     assert res.status == "invalid"
     assert "uses phi; expected only θ1 (S.theta1), θ2 (S.theta2), θ3 (S.theta3)" in res.message
     assert "theta1," not in res.message
