@@ -376,3 +376,44 @@ def test_the_sliders_redraw_and_a_saved_notebook_keeps_its_picture(browser, prac
         lab.close()
     saved = nbformat.read(work / f"{name}.ipynb", as_version=4)
     assert "application/vnd.jupyter.widget-state+json" in saved.metadata.get("widgets", {})
+
+
+def test_the_class_report_opens_offline_without_errors(browser, tmp_path):
+    """`orientlab report` on a gradebook of 30: the page loads with no request leaving the file,
+    no JavaScript error, every figure drawn and described."""
+    from orientlab.checker.exercises import REGISTRY
+    from orientlab.grading import gradebook, report
+
+    conn = gradebook.connect(tmp_path / "g.sqlite")
+    mistakes = {"principal.rot_x": "transpose", "euler.rpy_from_matrix": "degrees+no lock branch",
+                "composition.compose": "reversed order", "quaternion.multiply": "scalar-last"}
+    for i in range(30):
+        for nb in sorted({e.notebook for e in REGISTRY.values()}):
+            results = []
+            for ex in (e for e in REGISTRY.values() if e.notebook == nb):
+                wrong = ex.id in mistakes and i % (3 + len(ex.id) % 4) == 0
+                status = "incorrect" if wrong else ("not-attempted" if i % 7 == 6 else "correct")
+                results.append({"exercise_id": ex.id, "score": 0.0 if status != "correct" else ex.points,
+                                "max_score": ex.points, "status": status, "message": "m",
+                                "diagnosis": mistakes[ex.id] if wrong else None})
+            gradebook.record(conn, student=f"s{i:02d}", notebook=nb, path=None, sha256=str(i),
+                             status="graded", reason="review: cell 3 touches builtins" if i == 5 else "",
+                             results=results)
+    conn.close()
+    report.main(db=tmp_path / "g.sqlite", out=tmp_path / "report")
+    page = browser.new_page(viewport={"width": 1100, "height": 900})
+    errors, requests = [], []
+    page.on("pageerror", lambda exc: errors.append(str(exc)))
+    page.on("console", lambda m: errors.append(m.text) if m.type == "error" else None)
+    page.on("request", lambda r: requests.append(r.url))
+    try:
+        page.goto((tmp_path / "report" / "index.html").as_uri())
+        page.wait_for_load_state("load")
+        images = page.evaluate("() => [...document.images].map(i => [i.naturalWidth, i.alt])")
+        assert len(images) == 3 and all(w > 100 and len(alt) > 30 for w, alt in images), images
+        assert "transpose" in page.locator("#habits").evaluate("e => e.parentElement.innerText")
+        page.screenshot(path=str(SHOTS / "report.png"), full_page=True)
+    finally:
+        page.close()
+    assert not errors, errors
+    assert [u for u in requests if not u.startswith(("file:", "data:"))] == []

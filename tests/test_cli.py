@@ -14,11 +14,13 @@ def test_grade_flags_reach_main(monkeypatch):
                         {"graded": 0, "skipped": 0, "problems": 0})
     rc = cli.main(["grade", "subs", "--db", "x.sqlite", "--csv", "x.csv", "--feedback", "fb",
                    "--gradescope", "r.json", "--jobs", "3", "--cell-timeout", "5", "--timeout", "50",
-                   "--memory", "999", "--force", "--secret", "s.key", "--no-sandbox"])
+                   "--memory", "999", "--force", "--secret", "s.key", "--no-sandbox",
+                   "--notebooks", "02-principal-rotations, 04-euler-angles.ipynb"])
     assert rc == 0
     assert seen == {"submissions": "subs", "db": "x.sqlite", "csv": "x.csv", "feedback": "fb",
                     "gradescope": "r.json", "jobs": 3, "cell_timeout": 5.0, "timeout": 50.0,
-                    "memory": 999, "force": True, "secret": "s.key", "sandbox": False}
+                    "memory": 999, "force": True, "secret": "s.key", "sandbox": False,
+                    "only": ["02-principal-rotations", "04-euler-angles"]}
 
 
 def test_grade_defaults_are_the_library_defaults(monkeypatch):
@@ -44,11 +46,44 @@ def test_grader_error_exits_2_with_message(tmp_path, capsys):
     assert "orientlab grade: error:" in capsys.readouterr().err
 
 
-@pytest.mark.parametrize("command", ["grade", "release"])
+def test_report_and_gradescope_flags_reach_their_functions(monkeypatch, tmp_path):
+    from orientlab.grading import gradescope, report
+
+    seen = {}
+    monkeypatch.setattr(report, "main", lambda **kw: seen.update(kw) or [tmp_path / "i", tmp_path / "s"])
+    assert cli.main(["report", "--db", "g.sqlite", "--out", "r", "--anonymous"]) == 0
+    assert seen == {"db": "g.sqlite", "out": "r", "anonymous": True}
+    cli.main(["report"])
+    assert seen == {"db": report.DEFAULT_DB, "out": report.DEFAULT_OUT, "anonymous": False}
+    monkeypatch.setattr(gradescope, "build", lambda **kw: seen.update(kw) or tmp_path / "a.zip")
+    seen.clear()
+    assert cli.main(["gradescope", "--out", "a.zip", "--secret", "k", "--notebooks", "04-euler-angles",
+                     "--timeout", "100"]) == 0
+    assert seen == {"out": "a.zip", "secret": "k", "notebooks": ["04-euler-angles"],
+                    "cell_timeout": grade.DEFAULTS["cell_timeout"], "timeout": 100.0,
+                    "memory": grade.DEFAULTS["memory"]}
+
+
+def test_report_without_a_gradebook_exits_2_saying_what_to_run(tmp_path, capsys):
+    assert cli.main(["report", "--db", str(tmp_path / "none.sqlite")]) == 2
+    err = capsys.readouterr().err
+    assert "no gradebook at" in err and "orientlab grade" in err
+
+
+def test_grade_refuses_an_unknown_notebook_name(tmp_path, capsys):
+    (tmp_path / "subs").mkdir()
+    assert cli.main(["grade", str(tmp_path / "subs"), "--notebooks", "04-euler", "--no-sandbox",
+                     "--db", str(tmp_path / "g.sqlite"), "--csv", str(tmp_path / "g.csv")]) == 2
+    assert "unknown notebook 04-euler" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("command", ["grade", "release", "report", "gradescope"])
 def test_help_says_what_it_does(command):
     out = subprocess.run([sys.executable, "-m", "orientlab", command, "--help"],
                          capture_output=True, text=True, check=True).stdout
     words = {"grade": ["--cell-timeout", "--memory", "--gradescope", "Exit status", "notes"],
-             "release": ["BEGIN SOLUTION", "HIDDEN TESTS", "--out"]}[command]
+             "release": ["BEGIN SOLUTION", "HIDDEN TESTS", "--out"],
+             "report": ["--anonymous", "most frequent first", "summary.md"],
+             "gradescope": ["setup.sh", "run_autograder", "results.json", "secret"]}[command]
     for w in words:
         assert w in out

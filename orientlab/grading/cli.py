@@ -1,11 +1,12 @@
-"""The ``orientlab`` command: a thin layer over :func:`release.main` and :func:`grade.main`."""
+"""The ``orientlab`` command: a thin layer over :func:`release.main`, :func:`grade.main`,
+:func:`report.main` and :func:`gradescope.build`."""
 
 from __future__ import annotations
 
 import argparse
 import sys
 
-from . import grade, release
+from . import grade, gradescope, release, report
 
 GRADE_HELP = """\
 Grade SUBMISSIONS/<student>/<notebook>.ipynb (notebook names as released).
@@ -30,6 +31,29 @@ that assigns `...` (`return ...` inside a function), hidden-test regions
 (### BEGIN HIDDEN TESTS .. ### END HIDDEN TESTS) are removed, outputs and execution counts are
 cleared. Fails, naming the notebook and cell, if any text of a solution would survive.
 """
+
+
+REPORT_HELP = """\
+What the class got wrong, from the gradebook: a self-contained HTML page (index.html, no external
+request), its figures as PNG and a Markdown summary for an announcement (summary.md). Per exercise:
+the score distribution, the share correct / incorrect / invalid / not attempted, and the mistakes
+the checker named, most frequent first, with its explanation and the notebook section that teaches
+it. Across the class: the mistakes ranked by how many students made them in any exercise. Per
+notebook: where students stopped. And the submissions flagged for review. Class-level figures and
+summary.md never name a student; --anonymous replaces names everywhere.
+"""
+
+GRADESCOPE_HELP = """\
+Build Gradescope's autograder zip: setup.sh (installs Python, bubblewrap and this orientlab on
+Gradescope's Ubuntu image), run_autograder (grades /autograder/submission/*.ipynb with the same
+grader as `orientlab grade` and writes /autograder/results/results.json: one test per exercise,
+its score and the checker's message) and the course secret, so the hidden grading inputs are the
+same as in your local grading. The zip holds the secret: upload it to Gradescope, never publish it.
+"""
+
+
+def _notebook_list(text: str) -> list[str]:
+    return [n.strip().removesuffix(".ipynb") for n in text.split(",") if n.strip()]
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -67,6 +91,31 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--secret", default=d["secret"], metavar="FILE",
                    help=f"course secret, the seed of the hidden grading inputs; made if missing "
                         f"(default: {d['secret']}; keep it, never publish it)")
+    g.add_argument("--notebooks", dest="only", type=_notebook_list, default=d["only"], metavar="A,B",
+                   help="grade only these notebooks (comma-separated names, e.g. 02-principal-rotations;"
+                        " default: every notebook with exercises)")
+
+    p = sub.add_parser("report", help="what the class got wrong (HTML, PNG, Markdown)",
+                       description=REPORT_HELP, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--db", default=report.DEFAULT_DB, help=f"the gradebook (default: {report.DEFAULT_DB})")
+    p.add_argument("--out", default=report.DEFAULT_OUT,
+                   help=f"folder for the report (default: {report.DEFAULT_OUT})")
+    p.add_argument("--anonymous", action="store_true", help="no student names anywhere in the report")
+
+    z = sub.add_parser("gradescope", help="build the Gradescope autograder zip",
+                       description=GRADESCOPE_HELP, formatter_class=argparse.RawDescriptionHelpFormatter)
+    z.add_argument("--out", default=gradescope.DEFAULT_OUT,
+                   help=f"the zip to write (default: {gradescope.DEFAULT_OUT})")
+    z.add_argument("--secret", default=d["secret"], metavar="FILE",
+                   help=f"course secret to include (default: {d['secret']}; made if missing)")
+    z.add_argument("--notebooks", type=_notebook_list, default=None, metavar="A,B",
+                   help="the notebooks this Gradescope assignment grades (default: all)")
+    z.add_argument("--cell-timeout", type=float, default=d["cell_timeout"], metavar="S",
+                   help=f"seconds per cell (default: {d['cell_timeout']:g})")
+    z.add_argument("--timeout", type=float, default=d["timeout"], metavar="S",
+                   help=f"seconds per notebook (default: {d['timeout']:g})")
+    z.add_argument("--memory", type=int, default=d["memory"], metavar="MB",
+                   help=f"memory limit of each kernel in MB (default: {d['memory']})")
     return parser
 
 
@@ -76,16 +125,26 @@ def main(argv=None) -> int:
         if args.command == "release":
             written = release.main(source=args.source, out=args.out)
             print(f"released {len(written)} notebooks into {args.out}")
+        elif args.command == "report":
+            written = report.main(db=args.db, out=args.out, anonymous=args.anonymous)
+            print(f"report: {written[-2]} (open it in a browser), {written[-1]}, "
+                  f"{len(written) - 2} figures")
+        elif args.command == "gradescope":
+            out = gradescope.build(out=args.out, secret=args.secret, notebooks=args.notebooks,
+                                   cell_timeout=args.cell_timeout, timeout=args.timeout,
+                                   memory=args.memory)
+            print(f"wrote {out}: upload it as the assignment's autograder on Gradescope "
+                  "(Configure Autograder > Zip file upload); it holds the course secret")
         else:
             summary = grade.main(submissions=args.submissions, db=args.db, csv=args.csv,
                                  feedback=args.feedback, gradescope=args.gradescope, jobs=args.jobs,
                                  cell_timeout=args.cell_timeout, timeout=args.timeout,
                                  memory=args.memory, force=args.force, secret=args.secret,
-                                 sandbox=args.sandbox)
+                                 sandbox=args.sandbox, only=args.only)
             print(f"graded {summary['graded']} notebooks ({summary['skipped']} unchanged, skipped; "
                   f"{summary['problems']} with problems; {summary.get('review', 0)} flagged for "
                   f"review, see the CSV's review column); gradebook {args.db}, CSV {args.csv}")
-    except (release.ReleaseError, grade.GradingError) as exc:
+    except (release.ReleaseError, grade.GradingError, report.ReportError, gradescope.BundleError) as exc:
         print(f"orientlab {args.command}: error: {exc}", file=sys.stderr)
         return 2
     return 0

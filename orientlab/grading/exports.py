@@ -95,14 +95,34 @@ def export_feedback(conn, folder: Path) -> None:
 
 
 def gradescope_results(conn, student: str) -> dict:
-    tests, total = [], 0.0
+    """One student's results in Gradescope's results.json format: one test per exercise, in
+    notebook order, named by exercise and variable, with the checker's message as its output and
+    the named mistake as its tag; notes on the notebooks (not submitted, timeout) in ``output``;
+    the reasons to review a notebook in ``extra_data``, which the student does not see."""
+    order = {ex_id: i for i, ex_id in enumerate(REGISTRY)}
+    rows, notes, review = [], [], []
     for s in gradebook.submissions(conn, student):
-        for r in gradebook.results(conn, s["id"]):
-            total += r["score"]
-            tests.append({"name": r["exercise_id"], "score": r["score"], "max_score": r["max_score"],
-                          "output": printable(r["message"]),
-                          "status": "passed" if r["status"] == "correct" else "failed"})
-    return {"score": total, "tests": tests}
+        for part in filter(None, (p.strip() for p in (s["reason"] or "").split("; "))):
+            (review if part.startswith("review: ") else notes).append(
+                f"{s['notebook']}: {printable(part.removeprefix('review: '), 300)}")
+        rows += gradebook.results(conn, s["id"])
+    rows.sort(key=lambda r: order.get(r["exercise_id"], len(order)))
+    tests = []
+    for k, r in enumerate(rows, 1):
+        ex = REGISTRY.get(r["exercise_id"])
+        tests.append({
+            "name": f"{r['exercise_id']} ({ex.variable})" if ex else r["exercise_id"],
+            "number": str(k), "score": r["score"], "max_score": r["max_score"],
+            "status": "passed" if r["status"] == "correct" else "failed",
+            "output": f"{r['status']}: {printable(r['message'])}", "output_format": "text",
+            "tags": [t for t in (r.get("diagnosis") or "").split("+") if t], "visibility": "visible"})
+    out = {"score": sum(r["score"] for r in rows), "tests": tests, "output_format": "text",
+           "stdout_visibility": "hidden"}
+    if notes:
+        out["output"] = "\n".join(notes)
+    if review:                  # for the instructor (stored by Gradescope, not shown to the student)
+        out["extra_data"] = {"review": review}
+    return out
 
 
 def export_gradescope(conn, path: Path) -> None:

@@ -44,6 +44,7 @@ DEFAULTS = {
     "force": False,
     "secret": DEFAULT_SECRET,
     "sandbox": True,
+    "only": None,
 }
 
 #: Largest submitted notebook read (bytes).
@@ -136,22 +137,24 @@ def grade_notebook(student: str, notebook: str, path: str | None, sha256: str | 
             "seconds": round(report.seconds, 2), "review": bool(flags)}
 
 
-def collect(submissions: Path) -> list[tuple[str, str, str | None, str | None]]:
-    """(student, notebook, path or None, problem or None) for every student folder and notebook.
+def collect(submissions: Path, names=None) -> list[tuple[str, str, str | None, str | None]]:
+    """(student, notebook, path or None, problem or None) for every student folder and notebook
+    (the notebooks ``names``, by default all that have exercises).
 
     Nothing is followed: a student folder or a notebook that is a symlink, or not a regular file,
     is recorded with the problem (it costs only itself)."""
     tasks = []
+    names = list(names or notebooks())
     for entry in sorted(os.scandir(submissions), key=lambda e: e.name):
         if entry.name.startswith("."):
             continue
         if entry.is_symlink():
-            for name in notebooks():
+            for name in names:
                 tasks.append((entry.name, name, None, "in a folder that is a symlink"))
             continue
         if not entry.is_dir(follow_symlinks=False):
             continue
-        for name in notebooks():
+        for name in names:
             path = Path(entry.path) / f"{name}.ipynb"
             if os.path.lexists(path):
                 tasks.append((entry.name, name, str(path), None))
@@ -229,8 +232,9 @@ def main(*, submissions, db=DEFAULTS["db"], csv=DEFAULTS["csv"], feedback=DEFAUL
          gradescope=DEFAULTS["gradescope"], jobs=DEFAULTS["jobs"],
          cell_timeout=DEFAULTS["cell_timeout"], timeout=DEFAULTS["timeout"],
          memory=DEFAULTS["memory"], force=DEFAULTS["force"], secret=DEFAULTS["secret"],
-         sandbox=DEFAULTS["sandbox"], progress_stream=None) -> dict:
-    """Grade a folder of submissions; returns a summary dict.  Raises GradingError."""
+         sandbox=DEFAULTS["sandbox"], only=DEFAULTS["only"], progress_stream=None) -> dict:
+    """Grade a folder of submissions (only the notebooks named in ``only``, by default every
+    notebook with exercises); returns a summary dict.  Raises GradingError."""
     sub = Path(submissions)
     if not sub.is_dir():
         raise GradingError(f"SUBMISSIONS must be a folder of student folders; {sub} is not a folder")
@@ -238,6 +242,11 @@ def main(*, submissions, db=DEFAULTS["db"], csv=DEFAULTS["csv"], feedback=DEFAUL
         raise GradingError(f"--jobs must be at least 1, got {jobs}")
     if cell_timeout <= 0 or timeout <= 0:
         raise GradingError("--cell-timeout and --timeout must be positive (seconds)")
+    known = notebooks()
+    unknown = [nb for nb in (only or ()) if nb not in known]
+    if unknown:
+        raise GradingError(f"unknown notebook {', '.join(map(str, unknown))}; the notebooks with "
+                           f"exercises are {', '.join(known)}")
     if memory and int(memory) < 256:
         raise GradingError(f"--memory {memory} MB is too small to start a kernel (at least 256)")
     _sandbox_check(bool(sandbox))
@@ -262,7 +271,7 @@ def main(*, submissions, db=DEFAULTS["db"], csv=DEFAULTS["csv"], feedback=DEFAUL
     options = {"cell_timeout": float(cell_timeout), "timeout": float(timeout), "memory": int(memory or 0),
                "secret": key, "sandbox": bool(sandbox)}
     tasks, skipped = [], 0
-    for student, notebook, path, problem in collect(sub):
+    for student, notebook, path, problem in collect(sub, only):
         data, digest, problem = _read_submission(path, problem)
         stored = gradebook.graded_hash(conn, student, notebook)
         if not force and stored is not None and stored[0] == digest and stored[1] not in RETRY:

@@ -1,9 +1,10 @@
 """The gradebook: SQLite through the standard library.
 
 Tables: ``students``; ``submissions`` (one per student and notebook: path, content hash,
-graded-at, status, reason); ``results`` (one per submission and exercise: score, max
-score, status, message).  Each submission is written in one transaction, replacing its
-earlier results, so a run killed half way leaves a consistent database.
+graded-at, status, reason); ``results`` (one per submission and exercise: score, max score,
+status, message, and the mistake the checker named, its ``diagnosis``).  Each submission is
+written in one transaction, replacing its earlier results, so a run killed half way leaves a
+consistent database.
 """
 
 from __future__ import annotations
@@ -35,6 +36,7 @@ CREATE TABLE IF NOT EXISTS results (
     max_score REAL NOT NULL,
     status TEXT NOT NULL,
     message TEXT NOT NULL,
+    diagnosis TEXT NOT NULL DEFAULT '',   -- the named mistake ("transpose", "degrees+..."), or ''
     PRIMARY KEY (submission_id, exercise)
 );
 """
@@ -46,6 +48,10 @@ def connect(path) -> sqlite3.Connection:
     conn.execute("PRAGMA foreign_keys = ON")
     conn.execute("PRAGMA journal_mode = WAL")
     conn.executescript(SCHEMA)
+    columns = {row[1] for row in conn.execute("PRAGMA table_info(results)")}
+    if "diagnosis" not in columns:                       # a gradebook made before the column
+        with conn:
+            conn.execute("ALTER TABLE results ADD COLUMN diagnosis TEXT NOT NULL DEFAULT ''")
     return conn
 
 
@@ -69,10 +75,10 @@ def record(conn, *, student: str, notebook: str, path: str | None, sha256: str |
             (student, notebook, path, sha256, now, status, reason, seconds))
         sub = cur.lastrowid
         conn.executemany(
-            "INSERT INTO results (submission_id, exercise, score, max_score, status, message)"
-            " VALUES (?, ?, ?, ?, ?, ?)",
-            [(sub, r["exercise_id"], r["score"], r["max_score"], r["status"], r["message"])
-             for r in results])
+            "INSERT INTO results (submission_id, exercise, score, max_score, status, message, diagnosis)"
+            " VALUES (?, ?, ?, ?, ?, ?, ?)",
+            [(sub, r["exercise_id"], r["score"], r["max_score"], r["status"], r["message"],
+              r.get("diagnosis") or "") for r in results])
 
 
 def students(conn) -> list[str]:
@@ -86,9 +92,21 @@ def submissions(conn, student: str) -> list[dict]:
 
 
 def results(conn, submission_id: int) -> list[dict]:
-    rows = conn.execute("SELECT exercise, score, max_score, status, message FROM results"
+    rows = conn.execute("SELECT exercise, score, max_score, status, message, diagnosis FROM results"
                         " WHERE submission_id = ? ORDER BY exercise", (submission_id,)).fetchall()
-    return [{"exercise_id": r[0], "score": r[1], "max_score": r[2], "status": r[3], "message": r[4]}
+    return [{"exercise_id": r[0], "score": r[1], "max_score": r[2], "status": r[3], "message": r[4],
+             "diagnosis": r[5]} for r in rows]
+
+
+def all_results(conn) -> list[dict]:
+    """Every result with its student, notebook and submission status and reason: what the
+    report counts."""
+    rows = conn.execute(
+        "SELECT s.student, s.notebook, s.status, s.reason, r.exercise, r.score, r.max_score, r.status,"
+        " r.diagnosis FROM results r JOIN submissions s ON s.id = r.submission_id"
+        " ORDER BY s.student, s.notebook, r.exercise").fetchall()
+    return [{"student": r[0], "notebook": r[1], "submission_status": r[2], "reason": r[3],
+             "exercise_id": r[4], "score": r[5], "max_score": r[6], "status": r[7], "diagnosis": r[8]}
             for r in rows]
 
 

@@ -174,8 +174,8 @@ def release_notebook(nb, answer_names: set[str], name: str):
     return out
 
 
-def write_atomic(path: Path, text: str, mode: int | None = None) -> None:
-    """Write ``text`` to ``path`` through a temporary file and a rename.
+def write_atomic(path: Path, text: str | bytes, mode: int | None = None) -> None:
+    """Write ``text`` (UTF-8) or bytes to ``path`` through a temporary file and a rename.
 
     The file gets ``mode``, by default what a new file gets under the current umask (0644 for
     the usual 022), not mkstemp's private 0600: a release is meant to be read by others.
@@ -187,7 +187,8 @@ def write_atomic(path: Path, text: str, mode: int | None = None) -> None:
         mode = 0o666 & ~umask
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
+        with (os.fdopen(fd, "wb") if isinstance(text, bytes) else
+              os.fdopen(fd, "w", encoding="utf-8")) as f:
             f.write(text)
         os.chmod(tmp, mode)
         os.replace(tmp, path)

@@ -79,8 +79,13 @@ def _system_binds() -> list[str]:
 
 
 def kernel_env(memory_mb: int, file_bytes: int) -> dict:
-    """The whole environment of a sandboxed kernel."""
+    """The whole environment of a sandboxed kernel. ``PYTHONPATH`` names the folder of the
+    grader's own orientlab (bound read-only), so the kernel imports the same one, not another the
+    venv may point to."""
+    import orientlab
+
     return {
+        "PYTHONPATH": str(Path(orientlab.__file__).resolve().parents[1]),
         "PATH": "/usr/local/bin:/usr/bin:/bin", "HOME": WORKDIR, "LANG": "C.UTF-8",
         "TMPDIR": "/tmp", "MPLBACKEND": "Agg", "MPLCONFIGDIR": "/tmp/matplotlib",
         "IPYTHONDIR": "/tmp/ipython", "JUPYTER_CONFIG_DIR": "/tmp/jupyter",

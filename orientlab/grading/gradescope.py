@@ -1,0 +1,207 @@
+"""``orientlab gradescope``: the Gradescope autograder bundle, and what runs inside it.
+
+Gradescope's autograder format (https://gradescope-autograders.readthedocs.io/en/latest/specs/):
+a zip with ``setup.sh`` (run once, as root, on Gradescope's Ubuntu image, when the image is
+built) and ``run_autograder`` (run once per submission, in ``/autograder``), the zip unpacked in
+``/autograder/source``, the student's files in ``/autograder/submission``, and the result expected
+in ``/autograder/results/results.json``.
+
+The bundle holds this package's source (installed by ``setup.sh`` into ``/autograder/venv``), the
+course secret (the seed of the hidden grading inputs: it is in the bundle, which only Gradescope
+sees, and never in a student release) and ``orientlab-autograder.json`` (which notebooks count).
+``run_autograder`` calls :func:`run`, which grades the submission with :func:`grade.main`, the same
+grader and checker as ``orientlab grade``, so both give the same scores on the same notebooks.
+"""
+
+from __future__ import annotations
+
+import argparse
+import io
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+import zipfile
+from pathlib import Path
+
+from . import grade
+from .exports import printable
+from .kernel import read_regular
+from .release import write_atomic
+from .sandbox import bwrap
+from .secret import DEFAULT_SECRET, SecretError, load_or_create
+
+DEFAULT_OUT = "autograder.zip"
+CONFIG = "orientlab-autograder.json"
+#: Folders searched in /autograder/submission (an uploaded zip may nest the notebooks).
+MAX_DEPTH = 3
+
+SETUP_SH = """\
+#!/usr/bin/env bash
+# Gradescope runs this once, as root, when it builds the autograder image (Ubuntu).
+# It installs Python, bubblewrap (the sandbox of each grading kernel) and orientlab.
+set -euo pipefail
+export DEBIAN_FRONTEND=noninteractive
+apt-get update
+apt-get install -y --no-install-recommends python3 python3-venv python3-pip bubblewrap
+python3 -m venv /autograder/venv
+/autograder/venv/bin/python -m pip install --upgrade pip
+/autograder/venv/bin/python -m pip install /autograder/source
+"""
+
+RUN_AUTOGRADER = """\
+#!/usr/bin/env bash
+# Gradescope runs this once per submission, in /autograder. It grades
+# /autograder/submission/*.ipynb with orientlab's grader and writes
+# /autograder/results/results.json. ORIENTLAB_AUTOGRADER_ROOT and ORIENTLAB_PYTHON override
+# the two paths (for trying the bundle outside Gradescope).
+set -u
+ROOT="${ORIENTLAB_AUTOGRADER_ROOT:-/autograder}"
+PYTHON="${ORIENTLAB_PYTHON:-$ROOT/venv/bin/python}"
+cd "$ROOT"
+exec "$PYTHON" -m orientlab.grading.gradescope --root "$ROOT"
+"""
+
+
+class BundleError(RuntimeError):
+    """The bundle cannot be built (no source checkout, a bad notebook name, no secret)."""
+
+
+def source_root() -> Path:
+    """The checkout this package runs from (its pyproject.toml is what setup.sh installs)."""
+    root = Path(__file__).resolve().parents[2]
+    pyproject = root / "pyproject.toml"
+    if not pyproject.is_file() or 'name = "orientlab"' not in pyproject.read_text(encoding="utf-8"):
+        raise BundleError(f"`orientlab gradescope` packs the source it runs from, and {root} is not an "
+                          "orientlab checkout: run it from a clone (make venv)")
+    return root
+
+
+def _source_files(root: Path):
+    for name in ("pyproject.toml", "README.md", "LICENSE"):
+        if (root / name).is_file():
+            yield root / name, name
+    for path in sorted((root / "orientlab").rglob("*")):
+        if path.is_file() and "__pycache__" not in path.parts and path.suffix in (".py", ".json", ".txt"):
+            yield path, path.relative_to(root).as_posix()
+
+
+def build(out=DEFAULT_OUT, secret=DEFAULT_SECRET, notebooks=None, cell_timeout=60.0,
+          timeout=600.0, memory=2048) -> Path:
+    """Write the autograder zip to ``out``; returns its path. Raises BundleError."""
+    known = grade.notebooks()
+    notebooks = list(notebooks or known)
+    unknown = [nb for nb in notebooks if nb not in known]
+    if unknown:
+        raise BundleError(f"unknown notebook {', '.join(unknown)}; the notebooks with exercises are "
+                          f"{', '.join(known)}")
+    try:
+        _, created = load_or_create(secret)
+    except (SecretError, OSError) as exc:
+        raise BundleError(str(exc)) from None
+    if created:
+        print(f"orientlab gradescope: made a new course secret in {secret}: grade with the same file "
+              "so local grades agree with Gradescope's", file=sys.stderr)
+    root = source_root()
+    config = {"notebooks": notebooks, "cell_timeout": float(cell_timeout), "timeout": float(timeout),
+              "memory": int(memory)}
+    buf = io.BytesIO()
+    with zipfile.ZipFile(buf, "w", zipfile.ZIP_DEFLATED) as z:
+        for name, text in (("setup.sh", SETUP_SH), ("run_autograder", RUN_AUTOGRADER)):
+            info = zipfile.ZipInfo(name, date_time=time.localtime()[:6])
+            info.external_attr = 0o100755 << 16
+            info.compress_type = zipfile.ZIP_DEFLATED
+            z.writestr(info, text)
+        for path, arc in _source_files(root):
+            z.write(path, arc)
+        z.writestr(CONFIG, json.dumps(config, indent=1))
+        info = zipfile.ZipInfo("course.secret", date_time=time.localtime()[:6])
+        info.external_attr = 0o100600 << 16
+        z.writestr(info, Path(secret).read_bytes())
+    out = Path(out)
+    write_atomic(out, buf.getvalue(), mode=0o600)       # it holds the secret
+    return out
+
+
+# --- inside Gradescope -------------------------------------------------------------------------
+
+
+def _collect(submission: Path, names: list[str], dest: Path) -> list[str]:
+    """Copy the submitted notebooks named as released into ``dest`` (regular files only, nothing
+    followed, the first found per name, at most MAX_DEPTH folders down); returns notes."""
+    wanted = {f"{nb}.ipynb" for nb in names}
+    found, notes = set(), []
+    for top, dirs, files in os.walk(submission, followlinks=False):
+        depth = len(Path(top).relative_to(submission).parts)
+        dirs[:] = sorted(d for d in dirs if not d.startswith(".") and depth < MAX_DEPTH)
+        for name in sorted(files):
+            if name not in wanted or name in found:
+                continue
+            path = Path(top) / name
+            try:
+                data = read_regular(path, grade.MAX_NOTEBOOK_BYTES)
+            except OSError as exc:
+                notes.append(f"{printable(name, 100)}: not read ({printable(exc, 200)})")
+                continue
+            (dest / name).write_bytes(data)
+            found.add(name)
+    return notes
+
+
+def _sandbox_works() -> bool:
+    exe = bwrap()
+    if exe is None:
+        return False
+    probe = subprocess.run([exe, "--unshare-all", "--ro-bind", "/", "/", "true"], capture_output=True)
+    return probe.returncode == 0
+
+
+def run(root="/autograder") -> dict:
+    """Grade ``root/submission`` into ``root/results/results.json``; returns the results."""
+    root = Path(root)
+    source = root / "source"
+    config = json.loads((source / CONFIG).read_text(encoding="utf-8"))
+    results_path = root / "results" / "results.json"
+    results_path.parent.mkdir(parents=True, exist_ok=True)
+    start = time.monotonic()
+    with tempfile.TemporaryDirectory(prefix="orientlab-gradescope-") as tmp:
+        tmp = Path(tmp)
+        student = tmp / "submissions" / "submission"
+        student.mkdir(parents=True)
+        notes = _collect(root / "submission", config["notebooks"], student)
+        sandbox = _sandbox_works()
+        if not sandbox:
+            print("bubblewrap cannot sandbox here; grading inside Gradescope's own container, which "
+                  "holds this one submission and is discarded afterwards", file=sys.stderr)
+        grade.main(submissions=tmp / "submissions", db=tmp / "gradebook.sqlite", csv=tmp / "grades.csv",
+                   feedback=None, gradescope=tmp / "results.json", jobs=1,
+                   cell_timeout=config["cell_timeout"], timeout=config["timeout"],
+                   memory=config["memory"], secret=source / "course.secret", sandbox=sandbox,
+                   only=config["notebooks"])
+        results = json.loads((tmp / "results.json").read_text(encoding="utf-8"))
+    results["execution_time"] = round(time.monotonic() - start)
+    if notes:
+        results["output"] = (results.get("output", "") + "\n" + "\n".join(notes)).strip()
+    write_atomic(results_path, json.dumps(results, indent=1))
+    return results
+
+
+def _main(argv=None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m orientlab.grading.gradescope",
+                                     description="grade one Gradescope submission (run_autograder)")
+    parser.add_argument("--root", default="/autograder")
+    args = parser.parse_args(argv)
+    try:
+        results = run(args.root)
+    except grade.GradingError as exc:
+        print(f"orientlab autograder: error: {exc}", file=sys.stderr)
+        return 2
+    print(f"score {results['score']:g} of {sum(t['max_score'] for t in results['tests']):g}; "
+          f"{len(results['tests'])} exercises")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(_main())

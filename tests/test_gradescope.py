@@ -1,0 +1,205 @@
+"""`orientlab gradescope`: the autograder zip, run the way Gradescope runs it.
+
+The zip is unpacked into a temporary folder laid out like Gradescope's /autograder (source/,
+submission/, results/, run_autograder copied to the root); `run_autograder` runs there with the
+two paths overridden by environment variables and the bundled source first on the Python path, so
+the grader that runs is the one in the zip.  Its results.json must satisfy Gradescope's documented
+format and give the same scores as `orientlab grade` on the same notebooks: a perfect, an empty and
+a hostile submission.  Not run here: setup.sh itself (it needs apt and the network).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import sqlite3
+import stat
+import subprocess
+import zipfile
+from pathlib import Path
+
+import jsonschema
+import nbformat
+import pytest
+
+from orientlab.checker.exercises import REGISTRY
+from orientlab.grading import release
+from orientlab.grading.sandbox import bwrap
+
+ROOT = Path(__file__).resolve().parents[1]
+BIN = ROOT / ".venv" / "bin"
+NOTEBOOKS = ["02-principal-rotations", "04-euler-angles"]
+LIMITS = ["--cell-timeout", "20", "--timeout", "120"]
+
+#: Gradescope's results.json, from https://gradescope-autograders.readthedocs.io/en/latest/specs/
+FORMATS = ["text", "html", "simple_format", "md", "ansi"]
+VISIBILITY = ["hidden", "after_due_date", "after_published", "visible"]
+GRADESCOPE_SCHEMA = {
+    "type": "object",
+    "properties": {
+        "score": {"type": "number"},
+        "execution_time": {"type": "number"},
+        "output": {"type": "string"},
+        "output_format": {"enum": FORMATS},
+        "test_output_format": {"enum": FORMATS},
+        "test_name_format": {"enum": FORMATS},
+        "visibility": {"enum": VISIBILITY},
+        "stdout_visibility": {"enum": VISIBILITY},
+        "extra_data": {"type": "object"},
+        "tests": {"type": "array", "items": {
+            "type": "object",
+            "properties": {
+                "score": {"type": "number"}, "max_score": {"type": "number"},
+                "status": {"enum": ["passed", "failed"]},
+                "name": {"type": "string"}, "name_format": {"enum": FORMATS},
+                "number": {"type": "string"}, "output": {"type": "string"},
+                "output_format": {"enum": FORMATS},
+                "tags": {"type": "array", "items": {"type": "string"}},
+                "visibility": {"enum": VISIBILITY}, "extra_data": {"type": "object"},
+            },
+            "additionalProperties": False,
+        }},
+        "leaderboard": {"type": "array"},
+    },
+    "additionalProperties": False,
+    "anyOf": [{"required": ["score"]},
+              {"properties": {"tests": {"items": {"required": ["score"]}}}, "required": ["tests"]}],
+}
+
+
+def _source(name):
+    return nbformat.read(ROOT / "notebooks" / f"{name}.ipynb", as_version=4)
+
+
+def _release(name):
+    names = {e.variable for e in REGISTRY.values() if e.notebook == name}
+    return release.release_notebook(_source(name), names, name)
+
+
+def _hostile():
+    """02: R_x right, then the kernel kills itself (R_y and R_z are lost) and builtins are touched;
+    04: rpy_from_R never returns."""
+    nb02 = _source("02-principal-rotations")
+    at = next(i for i, c in enumerate(nb02.cells) if c.source.startswith('check("principal.rot_x"'))
+    killer = nbformat.v4.new_code_cell("import builtins, os, signal\nos.kill(os.getpid(), signal.SIGKILL)")
+    del killer["id"]                                    # the notebooks are nbformat 4.4: no cell ids
+    nb02.cells.insert(at + 1, killer)
+    nb04 = _source("04-euler-angles")
+    at = next(i for i, c in enumerate(nb04.cells) if c.source.startswith('check("euler.rpy_from_matrix"'))
+    nb04.cells[at - 1].source = "def rpy_from_R(R):\n    while True:\n        pass"
+    return {"02-principal-rotations": nb02, "04-euler-angles": nb04}
+
+
+CLASS = {
+    "perfect": lambda: {n: _source(n) for n in NOTEBOOKS},
+    "empty": lambda: {n: _release(n) for n in NOTEBOOKS},
+    "hostile": _hostile,
+}
+
+
+@pytest.fixture(scope="module")
+def bundle(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("gradescope")
+    secret = tmp / "course.secret"
+    made = subprocess.run([str(BIN / "orientlab"), "gradescope", "--out", str(tmp / "autograder.zip"),
+                           "--secret", str(secret), "--notebooks", ",".join(NOTEBOOKS), *LIMITS],
+                          capture_output=True, text=True, timeout=120)
+    assert made.returncode == 0, made.stderr
+    return {"zip": tmp / "autograder.zip", "secret": secret, "tmp": tmp}
+
+
+def _scores_from_grade(tmp: Path, secret: Path) -> dict:
+    """`orientlab grade` on the same three students: student -> exercise -> score."""
+    subs = tmp / "submissions"
+    for student, make in CLASS.items():
+        (subs / student).mkdir(parents=True)
+        for name, nb in make().items():
+            nbformat.write(nb, subs / student / f"{name}.ipynb")
+    sandbox = [] if bwrap() else ["--no-sandbox"]
+    run = subprocess.run([str(BIN / "orientlab"), "grade", str(subs), "--db", str(tmp / "g.sqlite"),
+                          "--csv", str(tmp / "g.csv"), "--secret", str(secret), "--jobs", "2",
+                          "--notebooks", ",".join(NOTEBOOKS), *LIMITS, *sandbox],
+                         capture_output=True, text=True, timeout=600)
+    assert run.returncode == 0, run.stderr
+    rows = sqlite3.connect(tmp / "g.sqlite").execute(
+        "SELECT s.student, r.exercise, r.score FROM results r JOIN submissions s ON s.id = r.submission_id")
+    out: dict = {}
+    for student, exercise, score in rows:
+        out.setdefault(student, {})[exercise] = score
+    return out
+
+
+def _autograde(bundle, student: str) -> dict:
+    root = bundle["tmp"] / f"autograder-{student}"
+    with zipfile.ZipFile(bundle["zip"]) as z:
+        z.extractall(root / "source")
+    (root / "run_autograder").write_bytes((root / "source" / "run_autograder").read_bytes())
+    (root / "run_autograder").chmod(0o755)
+    (root / "submission").mkdir()
+    (root / "results").mkdir()
+    for name, nb in CLASS[student]().items():
+        nbformat.write(nb, root / "submission" / f"{name}.ipynb")
+    env = {**os.environ, "ORIENTLAB_AUTOGRADER_ROOT": str(root), "ORIENTLAB_PYTHON": str(BIN / "python"),
+           "PYTHONPATH": str(root / "source")}
+    where = subprocess.run([str(BIN / "python"), "-c", "import orientlab; print(orientlab.__file__)"],
+                           env=env, capture_output=True, text=True, check=True, cwd=root).stdout
+    assert where.startswith(str(root / "source")), where          # the bundled grader runs
+    run = subprocess.run(["bash", str(root / "run_autograder")], env=env, capture_output=True, text=True,
+                         timeout=600, cwd="/")
+    assert run.returncode == 0, run.stderr[-3000:]
+    return json.loads((root / "results" / "results.json").read_text())
+
+
+def test_the_zip_has_gradescope_layout_and_the_secret_but_no_notebook(bundle):
+    with zipfile.ZipFile(bundle["zip"]) as z:
+        names = z.namelist()
+        for script in ("setup.sh", "run_autograder"):
+            assert script in names
+            assert stat.S_IMODE(z.getinfo(script).external_attr >> 16) & 0o111, f"{script} not executable"
+        assert "pyproject.toml" in names and "orientlab/checker/core.py" in names
+        assert z.read("course.secret") == bundle["secret"].read_bytes()
+        assert json.loads(z.read("orientlab-autograder.json"))["notebooks"] == NOTEBOOKS
+        assert not [n for n in names if n.endswith(".ipynb") or "__pycache__" in n]
+        setup = z.read("setup.sh").decode()
+        assert "apt-get install" in setup and "bubblewrap" in setup
+        assert "pip install /autograder/source" in setup
+    assert stat.S_IMODE(bundle["zip"].stat().st_mode) == 0o600          # it holds the secret
+
+
+def test_run_autograder_gives_the_scores_of_orientlab_grade(bundle):
+    expected = _scores_from_grade(bundle["tmp"], bundle["secret"])
+    ids = [e.id for e in REGISTRY.values() if e.notebook in NOTEBOOKS]
+    assert expected["perfect"] == {i: REGISTRY[i].points for i in ids}
+    assert set(expected["empty"].values()) == {0.0}
+    hostile = expected["hostile"]
+    assert hostile["principal.rot_x"] == 1 and hostile["principal.rot_y"] == 0
+    assert hostile["euler.rpy_from_matrix"] == 0 and hostile["euler.rpy_matrix"] == 2
+    for student in CLASS:
+        results = _autograde(bundle, student)
+        jsonschema.validate(results, GRADESCOPE_SCHEMA)
+        got = {t["name"].split(" ")[0]: t["score"] for t in results["tests"]}
+        assert got == expected[student], student
+        assert results["score"] == sum(expected[student].values())
+        assert [t["name"].split(" ")[0] for t in results["tests"]] == ids        # notebook order
+        if student == "hostile":
+            tests = {t["name"].split(" ")[0]: t for t in results["tests"]}
+            assert "did not finish" in tests["euler.rpy_from_matrix"]["output"]
+            assert "touches builtins" in json.dumps(results["extra_data"])
+            assert "touches builtins" not in results.get("output", "")   # the student does not see it
+        if student == "perfect":
+            assert all(t["status"] == "passed" for t in results["tests"])
+            assert "hidden grading inputs" in results["tests"][-1]["output"]
+
+
+def test_a_submission_in_a_subfolder_with_a_symlink_is_read_safely(bundle, tmp_path):
+    from orientlab.grading.gradescope import _collect
+
+    sub = tmp_path / "submission"
+    (sub / "hw" / "deep").mkdir(parents=True)
+    nbformat.write(_source("04-euler-angles"), sub / "hw" / "04-euler-angles.ipynb")
+    (sub / "02-principal-rotations.ipynb").symlink_to(ROOT / "notebooks" / "02-principal-rotations.ipynb")
+    dest = tmp_path / "dest"
+    dest.mkdir()
+    notes = _collect(sub, NOTEBOOKS, dest)
+    assert sorted(p.name for p in dest.iterdir()) == ["04-euler-angles.ipynb"]
+    assert len(notes) == 1 and "02-principal-rotations.ipynb: not read" in notes[0]
