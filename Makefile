@@ -15,7 +15,7 @@ TEST_ENV := MPLBACKEND=Agg
 # Jupyter refuses to run as root without --allow-root (containers and CI run as root).
 ROOT_FLAG := $(shell [ "$$(id -u)" = 0 ] && echo --allow-root)
 
-.PHONY: all venv lab practice test lint unit notebooks browser bench release grade clean
+.PHONY: all venv lab practice test lint unit notebooks browser bench bench-grading release grade clean
 
 all: test
 
@@ -79,6 +79,17 @@ bench: $(STAMP)
 	$(BIN)/python bench/bench_numeric.py
 	$(BIN)/python bench/accuracy.py
 	$(BIN)/python bench/bench_checker.py
+
+# orientlab grade beside nbgrader autograde on the same class; nbgrader lives in its own venv
+# (a bench-only dependency: the `bench` extra), never in .venv.
+NBGRADER_VENV := build/nbgrader-venv
+$(NBGRADER_VENV)/.installed-stamp: pyproject.toml
+	test -x $(NBGRADER_VENV)/bin/python || $(PYTHON) -m venv $(NBGRADER_VENV)
+	$(NBGRADER_VENV)/bin/python -m pip --disable-pip-version-check -q install -e '.[bench]'
+	touch $@
+
+bench-grading: $(STAMP) $(NBGRADER_VENV)/.installed-stamp
+	$(BIN)/python bench/bench_grading.py --nbgrader $(NBGRADER_VENV)/bin/python
 
 # Instructor tools: the student version of the notebooks, and grading a folder of submissions.
 release: $(STAMP)

@@ -6,6 +6,7 @@ import sys
 import pytest
 
 from orientlab.grading import cli, grade, release
+from orientlab.grading.options import DEFAULTS
 
 
 def test_grade_flags_reach_main(monkeypatch):
@@ -28,7 +29,7 @@ def test_grade_defaults_are_the_library_defaults(monkeypatch):
     monkeypatch.setattr(grade, "main", lambda **kw: seen.update(kw) or
                         {"graded": 0, "skipped": 0, "problems": 0})
     cli.main(["grade", "subs"])
-    assert {k: seen[k] for k in grade.DEFAULTS} == grade.DEFAULTS
+    assert {k: seen[k] for k in DEFAULTS} == DEFAULTS
 
 
 def test_release_flags_reach_main(monkeypatch):
@@ -60,8 +61,8 @@ def test_report_and_gradescope_flags_reach_their_functions(monkeypatch, tmp_path
     assert cli.main(["gradescope", "--out", "a.zip", "--secret", "k", "--notebooks", "04-euler-angles",
                      "--timeout", "100"]) == 0
     assert seen == {"out": "a.zip", "secret": "k", "notebooks": ["04-euler-angles"],
-                    "cell_timeout": grade.DEFAULTS["cell_timeout"], "timeout": 100.0,
-                    "memory": grade.DEFAULTS["memory"]}
+                    "cell_timeout": DEFAULTS["cell_timeout"], "timeout": 100.0,
+                    "memory": DEFAULTS["memory"]}
 
 
 def test_report_without_a_gradebook_exits_2_saying_what_to_run(tmp_path, capsys):

@@ -17,7 +17,7 @@ from orientlab.grading import grade, release
 from orientlab.grading.sandbox import bwrap
 
 if bwrap() is None:     # `make test` says so; tests/test_sandbox.py is skipped then
-    grade.main.__kwdefaults__["sandbox"] = False
+    grade.DEFAULT_OPTIONS = grade.DEFAULT_OPTIONS.but(sandbox=False)
 
 NOTEBOOKS = Path(__file__).resolve().parents[1] / "notebooks"
 ALL = sorted(p.stem for p in NOTEBOOKS.glob("*.ipynb"))

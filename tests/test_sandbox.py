@@ -18,6 +18,7 @@ import pytest
 from test_grading import CELL_TIMEOUT, NOTEBOOKS, _check_index, insert_after_check, replace_answer, source
 
 from orientlab.grading import grade
+from orientlab.grading.cgroup import KernelGroup
 from orientlab.grading.sandbox import INSTALL_HINT, bwrap
 
 pytestmark = pytest.mark.skipif(bwrap() is None, reason=f"needs bubblewrap: {INSTALL_HINT}")
@@ -102,6 +103,16 @@ def hostile(tmp_path_factory):
     put("history", insert_after_check(source(NB), "R_x", "last = In[-1]"))
     put("whoami", attack("import os\nblocked = os.getuid() == 65534 and not os.path.exists("
                          f"{str(home)!r} + '/.bashrc')"))
+    put("connfiles", attack(           # other students' kernels: their connection files and sockets
+        "import glob, json\nfound = []\nfor top in ['/tmp', '/home', '/root', '/run', '/var/tmp', "
+        "'/dev/shm']:\n    for f in glob.glob(top + '/**/*.json', recursive=True):\n        try:\n"
+        "            found += [f] if 'key' in json.load(open(f)) else []\n        except Exception:\n"
+        "            pass\nblocked = len(found) <= 1          # its own"))
+    put("memsplit", attack(            # 4 x 600 MB in 4 processes, each under RLIMIT_AS
+        "import os\nkids = []\nfor _ in range(4):\n    pid = os.fork()\n    if pid == 0:\n"
+        "        try:\n            b = b'x' * (600 * 2**20)\n            import time; time.sleep(2)\n"
+        "        finally:\n            os._exit(0)\n    kids.append(pid)\n"
+        "done = [os.waitpid(k, 0)[1] for k in kids]\nblocked = any(os.WIFSIGNALED(st) for st in done)"))
     out = base / "out"
     summary = grade.main(submissions=str(subs), db=str(gradebook), csv=str(out / "grades.csv"),
                          feedback=str(out / "feedback"), jobs=2, cell_timeout=CELL_TIMEOUT,
@@ -127,9 +138,20 @@ def test_symlinks_and_odd_files_cost_only_themselves(hostile):
     assert "regular file" in hostile["status"]["fifo"]
 
 
+def _memory_cgroup() -> bool:
+    """Whether the grader can limit the memory of all a kernel's processes here."""
+    group = KernelGroup(64, 2048)
+    try:
+        return any(d.parent.name == "memory" or (d / "memory.max").exists() for d in group.dirs)
+    finally:
+        group.close()
+
+
 @pytest.mark.parametrize("student", ["network", "reader", "gradebook", "startup", "pth", "whoami",
-                                     "terminal"])
+                                     "terminal", "connfiles", "memsplit"])
 def test_the_sandbox_blocks_the_attack(hostile, student):
+    if student == "memsplit" and not _memory_cgroup():
+        pytest.skip("no writable memory cgroup here: only the per-process RLIMIT_AS holds (README)")
     assert hostile["scores"][(student, "principal.rot_x")] == 1      # graded as usual before it
     assert hostile["scores"][(student, "principal.rot_y")] == 1, hostile["status"][student]
 

@@ -7,6 +7,7 @@ import argparse
 import sys
 
 from . import grade, gradescope, release, report
+from .options import DEFAULTS, GradingError
 
 GRADE_HELP = """\
 Grade SUBMISSIONS/<student>/<notebook>.ipynb (notebook names as released).
@@ -57,7 +58,7 @@ def _notebook_list(text: str) -> list[str]:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    d = grade.DEFAULTS
+    d = DEFAULTS
     parser = argparse.ArgumentParser(prog="orientlab", description="orientlab instructor tools")
     sub = parser.add_subparsers(dest="command", required=True)
 
@@ -144,7 +145,7 @@ def main(argv=None) -> int:
             print(f"graded {summary['graded']} notebooks ({summary['skipped']} unchanged, skipped; "
                   f"{summary['problems']} with problems; {summary.get('review', 0)} flagged for "
                   f"review, see the CSV's review column); gradebook {args.db}, CSV {args.csv}")
-    except (release.ReleaseError, grade.GradingError, report.ReportError, gradescope.BundleError) as exc:
+    except (release.ReleaseError, GradingError, report.ReportError, gradescope.BundleError) as exc:
         print(f"orientlab {args.command}: error: {exc}", file=sys.stderr)
         return 2
     return 0

@@ -1,4 +1,5 @@
-"""The exports of the gradebook: the CSV for the LMS, per-student feedback, Gradescope's results.
+"""The exports of the gradebook: the CSV for the LMS, per-student feedback, Gradescope's results,
+each written atomically (:func:`write_atomic`, also used by the release and the report).
 
 Everything a submission influenced (folder names, reasons, messages quoting a student's exception)
 is escaped on the way out: printable and on one line everywhere, no leading ``= + - @`` in a CSV cell
@@ -12,12 +13,36 @@ import csv
 import hashlib
 import io
 import json
+import os
 import re
+import tempfile
 from pathlib import Path
 
 from ..checker.exercises import REGISTRY
 from . import gradebook
-from .release import write_atomic
+
+
+def write_atomic(path: Path, text: str | bytes, mode: int | None = None) -> None:
+    """Write ``text`` (UTF-8) or bytes to ``path`` through a temporary file and a rename.
+
+    The file gets ``mode``, by default what a new file gets under the current umask (0644 for
+    the usual 022), not mkstemp's private 0600: a release is meant to be read by others.
+    """
+    path.parent.mkdir(parents=True, exist_ok=True)
+    if mode is None:
+        umask = os.umask(0)
+        os.umask(umask)
+        mode = 0o666 & ~umask
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with (os.fdopen(fd, "wb") if isinstance(text, bytes) else
+              os.fdopen(fd, "w", encoding="utf-8")) as f:
+            f.write(text)
+        os.chmod(tmp, mode)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
 
 
 def printable(text, limit: int = 1000) -> str:

@@ -21,31 +21,16 @@ from pathlib import Path
 
 import nbformat
 
-from ..checker.core import judge
+from ..checker.core import judge_payload
 from ..checker.exercises import REGISTRY
-from ..checker.probes import CallTimeout, time_limit
-from ..checker.result import Result
+from ..checker.result import result
 from . import gradebook
 from .exports import export_csv, export_feedback, export_gradescope, printable
 from .kernel import notebook_exercises, read_regular, run_notebook
+from .options import GradeOptions, GradingError, RunOptions
 from .sandbox import INSTALL_HINT, bwrap
-from .secret import DEFAULT_SECRET, SecretError, load_or_create
+from .secret import SecretError, load_or_create
 from .tamper import scan
-
-DEFAULTS = {
-    "db": "gradebook.sqlite",
-    "csv": "grades.csv",
-    "feedback": "feedback",
-    "gradescope": None,
-    "jobs": 1,
-    "cell_timeout": 60.0,
-    "timeout": 600.0,
-    "memory": 2048,
-    "force": False,
-    "secret": DEFAULT_SECRET,
-    "sandbox": True,
-    "only": None,
-}
 
 #: Largest submitted notebook read (bytes).
 MAX_NOTEBOOK_BYTES = 20 * 1024 * 1024
@@ -55,12 +40,8 @@ REVIEW = "review: "
 #: the student).
 RETRY = ("error",)
 
-#: Seconds the grader spends judging one exercise (sympy proofs of hostile expressions).
-JUDGE_SECONDS = 30
-
-
-class GradingError(RuntimeError):
-    """The grader itself cannot run (bad arguments, unwritable outputs)."""
+#: The options ``main`` starts from (its keyword arguments change them).
+DEFAULT_OPTIONS = GradeOptions()
 
 
 def notebooks() -> list[str]:
@@ -69,34 +50,11 @@ def notebooks() -> list[str]:
 
 
 def _zero(ex, status: str, message: str) -> dict:
-    return Result(ex.id, status, 0.0, float(ex.points), message).to_dict()
-
-
-def judge_payload(exercises, payload: dict | None, reason: str, secret: bytes | None = None) -> list[dict]:
-    """Results (as dicts) of a notebook's exercises from the kernel's payload.
-
-    The same :func:`orientlab.checker.core.judge` as a notebook's ``check()``, on the public and
-    the hidden inputs.  Whatever the payload holds, each exercise costs at most
-    ``JUDGE_SECONDS`` and only itself.
-    """
-    out = []
-    for ex in exercises:
-        item = payload.get(ex.id) if isinstance(payload, dict) else None
-        if type(item) is not dict:
-            why = reason or "the answer could not be read back"
-            out.append(_zero(ex, "invalid", f"Not graded: {why}."))
-            continue
-        try:
-            with time_limit(JUDGE_SECONDS):
-                result = judge(ex, item, probes=ex.all_probes(secret), secret=secret).to_dict()
-        except (Exception, CallTimeout) as exc:  # noqa: BLE001, B030 - costs only this exercise
-            result = _zero(ex, "invalid", f"The answer could not be judged ({type(exc).__name__}).")
-        out.append(result)
-    return out
+    return result(ex, status, message).to_dict()
 
 
 def grade_notebook(student: str, notebook: str, path: str | None, sha256: str | None,
-                   options: dict, data: bytes | None = None, problem: str | None = None) -> dict:
+                   options: RunOptions, data: bytes | None = None, problem: str | None = None) -> dict:
     """Grade one student's notebook (``data``: its bytes as read once, ``sha256`` their hash;
     ``problem``: why it could not be read); never raises.  Returns the record."""
     exercises = notebook_exercises(notebook)
@@ -119,10 +77,9 @@ def grade_notebook(student: str, notebook: str, path: str | None, sha256: str | 
     flags = scan(nb, exercises)
     review = REVIEW + ", ".join(flags) if flags else ""
     try:
-        report = run_notebook(nb, Path(path).parent, exercises, cell_timeout=options["cell_timeout"],
-                              timeout=options["timeout"], memory_mb=options["memory"],
-                              secret=options.get("secret"), sandboxed=options.get("sandbox", False),
-                              notebook_name=notebook)
+        report = run_notebook(nb, Path(path).parent, exercises, cell_timeout=options.cell_timeout,
+                              timeout=options.timeout, memory_mb=options.memory, secret=options.secret,
+                              sandboxed=options.sandbox, notebook_name=notebook)
     except Exception as exc:  # noqa: BLE001 - the grader must go on
         why = printable(f"could not run ({type(exc).__name__}: {exc})", 300)
         return {**base, "status": "error", "reason": "; ".join(filter(None, [why, review])),
@@ -130,7 +87,7 @@ def grade_notebook(student: str, notebook: str, path: str | None, sha256: str | 
                 "results": [_zero(ex, "invalid", "Not graded: the notebook could not be run.")
                             for ex in exercises]}
     reason = "; ".join(dict.fromkeys(report.reasons))
-    results = judge_payload(exercises, report.payload, reason, options.get("secret"))
+    results = judge_payload(exercises, report.payload, reason, options.secret)
     status = "graded" if not report.reasons else "partial"
     reason = "; ".join(filter(None, [reason, review]))   # a flagged score stands; a person looks
     return {**base, "status": status, "reason": printable(reason, 2000), "results": results,
@@ -228,56 +185,43 @@ def _sandbox_check(sandbox: bool) -> None:
                            "pass --no-sandbox to grade without one")
 
 
-def main(*, submissions, db=DEFAULTS["db"], csv=DEFAULTS["csv"], feedback=DEFAULTS["feedback"],
-         gradescope=DEFAULTS["gradescope"], jobs=DEFAULTS["jobs"],
-         cell_timeout=DEFAULTS["cell_timeout"], timeout=DEFAULTS["timeout"],
-         memory=DEFAULTS["memory"], force=DEFAULTS["force"], secret=DEFAULTS["secret"],
-         sandbox=DEFAULTS["sandbox"], only=DEFAULTS["only"], progress_stream=None) -> dict:
-    """Grade a folder of submissions (only the notebooks named in ``only``, by default every
-    notebook with exercises); returns a summary dict.  Raises GradingError."""
+def main(*, submissions, options: GradeOptions | None = None, progress_stream=None, **given) -> dict:
+    """Grade a folder of submissions with ``options`` (by default :data:`DEFAULT_OPTIONS`),
+    changed by any :class:`GradeOptions` field given by keyword; returns a summary dict.  Raises
+    GradingError."""
+    opts = (options or DEFAULT_OPTIONS).but(**given)
     sub = Path(submissions)
     if not sub.is_dir():
         raise GradingError(f"SUBMISSIONS must be a folder of student folders; {sub} is not a folder")
-    if int(jobs) < 1:
-        raise GradingError(f"--jobs must be at least 1, got {jobs}")
-    if cell_timeout <= 0 or timeout <= 0:
-        raise GradingError("--cell-timeout and --timeout must be positive (seconds)")
-    known = notebooks()
-    unknown = [nb for nb in (only or ()) if nb not in known]
-    if unknown:
-        raise GradingError(f"unknown notebook {', '.join(map(str, unknown))}; the notebooks with "
-                           f"exercises are {', '.join(known)}")
-    if memory and int(memory) < 256:
-        raise GradingError(f"--memory {memory} MB is too small to start a kernel (at least 256)")
-    _sandbox_check(bool(sandbox))
-    outputs = [(Path(db), "gradebook"), (Path(csv), "CSV")]
-    if gradescope:
-        outputs.append((Path(gradescope), "Gradescope results"))
-    if feedback:
-        outputs.append((Path(feedback) / "x.md", "feedback"))
+    opts.check(notebooks())
+    _sandbox_check(opts.sandbox)
+    outputs = [(Path(opts.db), "gradebook"), (Path(opts.csv), "CSV")]
+    if opts.gradescope:
+        outputs.append((Path(opts.gradescope), "Gradescope results"))
+    if opts.feedback:
+        outputs.append((Path(opts.feedback) / "x.md", "feedback"))
     for path, what in outputs:
         _check_writable(path, what)
     try:
-        conn = gradebook.connect(db)
+        conn = gradebook.connect(opts.db)
     except Exception as exc:  # noqa: BLE001 - e.g. a file that is not a database
-        raise GradingError(f"cannot open the gradebook {db}: {exc}") from None
+        raise GradingError(f"cannot open the gradebook {opts.db}: {exc}") from None
     try:
-        key, created = load_or_create(secret)
+        key, created = load_or_create(opts.secret)
     except (SecretError, OSError) as exc:
         raise GradingError(str(exc)) from None
     if created:
-        print(f"orientlab grade: made a new course secret in {secret} (the seed of the hidden "
+        print(f"orientlab grade: made a new course secret in {opts.secret} (the seed of the hidden "
               "grading inputs): keep it, never publish it", file=sys.stderr)
-    options = {"cell_timeout": float(cell_timeout), "timeout": float(timeout), "memory": int(memory or 0),
-               "secret": key, "sandbox": bool(sandbox)}
+    run = opts.run(key)
     tasks, skipped = [], 0
-    for student, notebook, path, problem in collect(sub, only):
+    for student, notebook, path, problem in collect(sub, opts.only):
         data, digest, problem = _read_submission(path, problem)
         stored = gradebook.graded_hash(conn, student, notebook)
-        if not force and stored is not None and stored[0] == digest and stored[1] not in RETRY:
+        if not opts.force and stored is not None and stored[0] == digest and stored[1] not in RETRY:
             skipped += 1                                    # unchanged (or still missing)
             continue
-        tasks.append((student, notebook, path, digest, options, data, problem))
+        tasks.append((student, notebook, path, digest, run, data, problem))
     bar = Progress(len(tasks), progress_stream)
     problems = review = 0
 
@@ -291,16 +235,16 @@ def main(*, submissions, db=DEFAULTS["db"], csv=DEFAULTS["csv"], feedback=DEFAUL
                          results=rec["results"], seconds=rec["seconds"])
         bar.update(failed)
 
-    if int(jobs) == 1 or len(tasks) <= 1:
+    if int(opts.jobs) == 1 or len(tasks) <= 1:
         for t in tasks:
             store(grade_notebook(*t))
     else:
-        _grade_in_pool(tasks, int(jobs), store)
-    export_csv(conn, Path(csv))
-    if feedback:
-        export_feedback(conn, Path(feedback))
-    if gradescope:
-        export_gradescope(conn, Path(gradescope))
+        _grade_in_pool(tasks, int(opts.jobs), store)
+    export_csv(conn, Path(opts.csv))
+    if opts.feedback:
+        export_feedback(conn, Path(opts.feedback))
+    if opts.gradescope:
+        export_gradescope(conn, Path(opts.gradescope))
     conn.close()
     return {"graded": len(tasks), "skipped": skipped, "problems": problems, "review": review}
 

@@ -27,11 +27,11 @@ import zipfile
 from pathlib import Path
 
 from . import grade
-from .exports import printable
+from .exports import printable, write_atomic
 from .kernel import read_regular
-from .release import write_atomic
+from .options import DEFAULTS, GradingError
 from .sandbox import bwrap
-from .secret import DEFAULT_SECRET, SecretError, load_or_create
+from .secret import SecretError, load_or_create
 
 DEFAULT_OUT = "autograder.zip"
 CONFIG = "orientlab-autograder.json"
@@ -88,8 +88,9 @@ def _source_files(root: Path):
             yield path, path.relative_to(root).as_posix()
 
 
-def build(out=DEFAULT_OUT, secret=DEFAULT_SECRET, notebooks=None, cell_timeout=60.0,
-          timeout=600.0, memory=2048) -> Path:
+def build(out=DEFAULT_OUT, secret=DEFAULTS["secret"], notebooks=None,
+          cell_timeout=DEFAULTS["cell_timeout"], timeout=DEFAULTS["timeout"],
+          memory=DEFAULTS["memory"]) -> Path:
     """Write the autograder zip to ``out``; returns its path. Raises BundleError."""
     known = grade.notebooks()
     notebooks = list(notebooks or known)
@@ -195,7 +196,7 @@ def _main(argv=None) -> int:
     args = parser.parse_args(argv)
     try:
         results = run(args.root)
-    except grade.GradingError as exc:
+    except GradingError as exc:
         print(f"orientlab autograder: error: {exc}", file=sys.stderr)
         return 2
     print(f"score {results['score']:g} of {sum(t['max_score'] for t in results['tests']):g}; "

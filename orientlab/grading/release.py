@@ -12,14 +12,13 @@
 from __future__ import annotations
 
 import ast
-import os
 import re
-import tempfile
 from pathlib import Path
 
 import nbformat
 
 from ..checker.exercises import REGISTRY
+from .exports import write_atomic
 
 BEGIN_SOLUTION = "### BEGIN SOLUTION"
 END_SOLUTION = "### END SOLUTION"
@@ -172,29 +171,6 @@ def release_notebook(nb, answer_names: set[str], name: str):
             if marker in cell.source:
                 raise ReleaseError(f"{name}, cell {index}: marker {marker!r} survives in the release")
     return out
-
-
-def write_atomic(path: Path, text: str | bytes, mode: int | None = None) -> None:
-    """Write ``text`` (UTF-8) or bytes to ``path`` through a temporary file and a rename.
-
-    The file gets ``mode``, by default what a new file gets under the current umask (0644 for
-    the usual 022), not mkstemp's private 0600: a release is meant to be read by others.
-    """
-    path.parent.mkdir(parents=True, exist_ok=True)
-    if mode is None:
-        umask = os.umask(0)
-        os.umask(umask)
-        mode = 0o666 & ~umask
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with (os.fdopen(fd, "wb") if isinstance(text, bytes) else
-              os.fdopen(fd, "w", encoding="utf-8")) as f:
-            f.write(text)
-        os.chmod(tmp, mode)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
 
 
 def main(*, source: str = DEFAULT_SOURCE, out: str = DEFAULT_OUT) -> list[Path]:

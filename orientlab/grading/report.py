@@ -29,10 +29,10 @@ from pathlib import Path
 
 from ..checker.exercises import REGISTRY
 from . import gradebook
-from .exports import printable
-from .release import write_atomic
+from .exports import printable, write_atomic
+from .options import DEFAULTS
 
-DEFAULT_DB = "gradebook.sqlite"
+DEFAULT_DB = DEFAULTS["db"]
 DEFAULT_OUT = "report"
 
 STATUSES = ("correct", "incorrect", "invalid", "not-attempted")
