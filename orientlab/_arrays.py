@@ -4,15 +4,16 @@ Every public function of orientlab passes its array arguments through one of the
 ``as_*`` helpers below.  They return a C-contiguous ``float64`` array of the
 expected trailing shape and raise :class:`ValueError` naming the argument and the
 problem (wrong shape, NaN or inf, a zero quaternion or axis, a matrix that is
-not a rotation) instead of letting a NaN travel silently.
+not a rotation) instead of letting a NaN travel silently.  ``floats``,
+``matrix_floats`` and ``rotation_floats`` recognise one finite rotation, which then
+takes the kernels' Python-float path (:mod:`orientlab._kernels`).
 """
 
 from __future__ import annotations
 
-import math
-from types import SimpleNamespace
-
 import numpy as np
+
+from . import _kernels as K
 
 __all__ = [
     "as_array",
@@ -22,23 +23,16 @@ __all__ = [
     "as_angles",
     "as_rotation_matrix",
     "defects",
-    "rotation_defects",
     "floats",
     "matrix_floats",
     "rotation_floats",
-    "blockwise",
     "nonzero_norm",
+    "scalar_or_array",
 ]
 
 #: Default tolerance for accepting a matrix as a rotation (orthonormality and det).
 ROTATION_ATOL = 1e-6
 
-#: Rows per block in batch kernels: small enough that a block's temporaries stay in cache.
-BLOCK = 8192
-
-#: The elementary functions, for kernels written once for numpy arrays (NP) and Python floats (PY).
-NP = SimpleNamespace(cos=np.cos, sin=np.sin, atan2=np.arctan2, hypot=np.hypot)
-PY = SimpleNamespace(cos=math.cos, sin=math.sin, atan2=math.atan2, hypot=math.hypot)
 
 def _shape_text(tail: tuple[int, ...]) -> str:
     return "(..., " + ", ".join(str(n) for n in tail) + ")" if tail else "(...)"
@@ -127,59 +121,36 @@ def rotation_floats(R, name: str = "R", atol: float = ROTATION_ATOL):
     """
     v = matrix_floats(R)
     if v is not None:
-        err, det = rotation_defects(*v)
+        err, det = K.defects(*v, K.PY)
         if err > atol or det < 0:
             as_rotation_matrix(R, name, atol)
     return v
 
 
-def blockwise(kernel, out: np.ndarray, *inputs: np.ndarray) -> np.ndarray:
-    """Run ``kernel(out_block, *input_blocks)`` over blocks of rows of 2-D+ arrays.
+def scalar_or_array(x):
+    """A result of one rotation as a Python ``float``, of a batch as the ndarray.
 
-    Splitting a batch of 10^6 rotations into blocks of :data:`BLOCK` keeps every
-    temporary of the kernel in cache, which is several times faster than whole-array
-    numpy expressions that stream each temporary through memory.
+    orientlab's rule for scalar results (angles, norms, distances): one rotation in, a plain
+    float out (what ``math`` and a student's own code return); a batch in, an array out.
     """
-    n = out.shape[0]
-    for s in range(0, n, BLOCK):
-        kernel(out[s:s + BLOCK], *(x[s:s + BLOCK] for x in inputs))
-    return out
+    return float(x) if np.ndim(x) == 0 else x
 
 
 def nonzero_norm(a: np.ndarray, name: str, what: str) -> np.ndarray:
     """Euclidean norm over the last axis; ValueError if any norm is zero.
 
-    A norm below 1e-300 counts as zero: dividing by it would overflow.
+    A norm below ``_kernels.TINY`` counts as zero: dividing by it would overflow.
     """
     n = np.sqrt(np.einsum("...i,...i->...", a, a))
-    if (n < 1e-300).any():
+    if (n < K.TINY).any():
         raise ValueError(
             f"{name} has zero length: a zero {what} does not define a rotation"
         )
     return n
 
 
-def rotation_defects(a, b, c, d, e, f, g, h, i):
-    """``(max |R^T R - 1|, det R)`` of the matrix with rows (a b c), (d e f), (g h i).
-
-    Works on Python floats and, entry-wise, on numpy arrays.
-    """
-    g00 = a * a + d * d + g * g - 1.0
-    g11 = b * b + e * e + h * h - 1.0
-    g22 = c * c + f * f + i * i - 1.0
-    g01 = a * b + d * e + g * h
-    g02 = a * c + d * f + g * i
-    g12 = b * c + e * f + h * i
-    det = a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g)
-    if isinstance(a, np.ndarray):
-        err = np.maximum.reduce([np.abs(x) for x in (g00, g11, g22, g01, g02, g12)])
-    else:
-        err = max(abs(g00), abs(g11), abs(g22), abs(g01), abs(g02), abs(g12))
-    return err, det
-
-
 def _defects_block(out, R):
-    err, det = rotation_defects(*np.ascontiguousarray(R.reshape(-1, 9).T))
+    err, det = K.defects(*K.columns(R.reshape(-1, 9)), K.NP)
     out[:, 0] = err
     out[:, 1] = det
 
@@ -187,7 +158,7 @@ def _defects_block(out, R):
 def defects(R: np.ndarray):
     """``(max |R^T R - 1|, det R)`` per matrix of a float array of shape ``(..., 3, 3)``."""
     flat = R.reshape(-1, 3, 3)
-    out = blockwise(_defects_block, np.empty((flat.shape[0], 2)), flat)
+    out = K.blockwise(_defects_block, np.empty((flat.shape[0], 2)), flat)
     return out[:, 0].reshape(R.shape[:-2]), out[:, 1].reshape(R.shape[:-2])
 
 

@@ -21,6 +21,7 @@ import math
 
 import numpy as np
 
+from . import _kernels as K
 from ._arrays import ROTATION_ATOL, as_angles, as_vector, floats, nonzero_norm, rotation_floats
 
 __all__ = ["matrix_from_axis_angle", "axis_angle_from_matrix"]
@@ -58,36 +59,15 @@ def matrix_from_axis_angle(axis, angle) -> np.ndarray:
     if v is not None and isinstance(angle, (float, int)) and not isinstance(angle, bool) \
             and math.isfinite(angle):
         n = math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
-        if n >= 1e-300:
-            return np.array(_rodrigues(v[0] / n, v[1] / n, v[2] / n, angle)).reshape(3, 3)
+        if n >= K.TINY:
+            return K.matrix(K.rodrigues(v[0] / n, v[1] / n, v[2] / n, angle, K.PY))
     axis = as_vector(axis, "axis")
     angle = as_angles(angle, "angle")
     v = axis / nonzero_norm(axis, "axis", "axis")[..., None]
     shape = np.broadcast_shapes(v.shape[:-1], angle.shape)
-    v = np.broadcast_to(v, shape + (3,))
-    c = np.cos(angle)
-    s = np.sin(angle)
-    k = 2.0 * np.sin(0.5 * angle) ** 2  # 1 - cos(angle)
-    R = k[..., None, None] * v[..., :, None] * v[..., None, :]
-    for i in range(3):
-        R[..., i, i] += c
-    sv = s[..., None] * v
-    R[..., 0, 1] -= sv[..., 2]
-    R[..., 0, 2] += sv[..., 1]
-    R[..., 1, 0] += sv[..., 2]
-    R[..., 1, 2] -= sv[..., 0]
-    R[..., 2, 0] -= sv[..., 1]
-    R[..., 2, 1] += sv[..., 0]
+    R = np.empty(shape + (3, 3))
+    K.store_last(R.reshape(shape + (9,)), K.rodrigues(v[..., 0], v[..., 1], v[..., 2], angle, K.NP))
     return R
-
-
-def _rodrigues(x, y, z, angle):
-    """The nine entries of Rodrigues' formula for a unit axis (x, y, z), Python floats."""
-    c, s = math.cos(angle), math.sin(angle)
-    k = 2.0 * math.sin(0.5 * angle) ** 2
-    return (c + k * x * x, k * x * y - s * z, k * x * z + s * y,
-            k * x * y + s * z, c + k * y * y, k * y * z - s * x,
-            k * x * z - s * y, k * y * z + s * x, c + k * z * z)
 
 
 def axis_angle_from_matrix(R, atol: float = ROTATION_ATOL):
@@ -111,7 +91,7 @@ def axis_angle_from_matrix(R, atol: float = ROTATION_ATOL):
     axis : ndarray, shape (..., 3)
         Unit axis; ``[1, 0, 0]`` for the identity.  At angle pi, ``axis`` and
         ``-axis`` are the same rotation; the first non-zero component is positive.
-    angle : ndarray, shape (...)
+    angle : float or ndarray, shape (...)
         In [0, pi].
 
     Examples
@@ -122,11 +102,11 @@ def axis_angle_from_matrix(R, atol: float = ROTATION_ATOL):
     >>> np.allclose(axis, [0, 0, -1]), round(float(angle), 12)
     (True, 0.5)
     """
-    from .quaternion import _markley_floats, axis_angle_from_quat, quat_from_matrix
+    from .quaternion import axis_angle_from_quat, quat_from_matrix
 
     v = rotation_floats(R, "R", atol)
     if v is not None:
-        w, x, y, z = _markley_floats(*v)
+        w, x, y, z = K.markley(*v, K.PY)
         s = math.sqrt(x * x + y * y + z * z)
         if s == 0.0:
             return np.array([1.0, 0.0, 0.0]), 0.0

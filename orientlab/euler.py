@@ -45,16 +45,15 @@ from functools import cache
 import numpy as np
 
 from ._arrays import (
-    NP,
-    PY,
     ROTATION_ATOL,
     as_angles,
     as_array,
     as_rotation_matrix,
-    blockwise,
     floats,
     rotation_floats,
+    scalar_or_array,
 )
+from ._kernels import NP, PY, blockwise, columns, matrix, store
 
 __all__ = [
     "GimbalLockWarning",
@@ -192,17 +191,14 @@ def matrix_from_euler(angles, seq: str, degrees: bool = False) -> np.ndarray:
     if v is not None:
         if degrees:
             v = [math.radians(t) for t in v]
-        M = _euler_matrix_entries(i, j, k, extrinsic, *v, m=PY)
-        return np.array(M).reshape(3, 3)
+        return matrix(_euler_matrix_entries(i, j, k, extrinsic, *v, m=PY))
     ang = as_array(angles, "angles", (3,), "triple of Euler angles")
     if degrees:
         ang = np.deg2rad(ang)
     R = np.empty(ang.shape[:-1] + (3, 3))
 
     def block(out, ang):
-        M = _euler_matrix_entries(i, j, k, extrinsic, ang[:, 0], ang[:, 1], ang[:, 2])
-        for n in range(9):
-            out[:, n] = M[n]
+        store(out, _euler_matrix_entries(i, j, k, extrinsic, *columns(ang), m=NP))
 
     blockwise(block, R.reshape(-1, 9), ang.reshape(-1, 3))
     return R
@@ -287,8 +283,8 @@ def _decompose(R, seq, atol, label):
         flags = []
 
         def block(o, r):
-            a, b, c, dist = _decompose_entries(i, j, k, np.ascontiguousarray(r.T), NP)
-            o[:, 0], o[:, 1], o[:, 2] = (c, b, a) if extrinsic else (a, b, c)
+            a, b, c, dist = _decompose_entries(i, j, k, columns(r), NP)
+            store(o, (c, b, a) if extrinsic else (a, b, c))
             flags.append(bool((dist < GIMBAL_LOCK_TOL).any()))
 
         blockwise(block, out.reshape(-1, 3), R.reshape(-1, 9))
@@ -412,7 +408,8 @@ def distance_to_gimbal_lock(angles, seq: str, degrees: bool = False) -> np.ndarr
 
     Returns
     -------
-    ndarray, shape (...)
+    float or ndarray, shape (...)
+        A Python float for one triple of angles, an array for a batch.
         Distance in radians (degrees if ``degrees``), in [0, pi/2].
 
     Examples
@@ -431,4 +428,4 @@ def distance_to_gimbal_lock(angles, seq: str, degrees: bool = False) -> np.ndarr
     if i != k:
         b = b - half
     d = np.mod(np.abs(b), 2.0 * half)
-    return np.minimum(d, 2.0 * half - d)
+    return scalar_or_array(np.minimum(d, 2.0 * half - d))

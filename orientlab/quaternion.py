@@ -31,16 +31,17 @@ import math
 
 import numpy as np
 
+from . import _kernels as K
 from ._arrays import (
     ROTATION_ATOL,
     as_angles,
     as_quat,
     as_rotation_matrix,
     as_vector,
-    blockwise,
     floats,
     nonzero_norm,
     rotation_floats,
+    scalar_or_array,
 )
 
 __all__ = [
@@ -88,30 +89,16 @@ def quat_multiply(p, q) -> np.ndarray:
     """
     pf, qf = floats(p, 4), floats(q, 4)
     if pf is not None and qf is not None:
-        return np.array(_hamilton(*pf, *qf))
+        return np.array(K.hamilton(*pf, *qf))
     p = as_quat(p, "p")
     q = as_quat(q, "q")
-    shape = np.broadcast_shapes(p.shape, q.shape)
-    out = np.empty(shape)
+    out = np.empty(np.broadcast_shapes(p.shape, q.shape))
     if p.shape == q.shape:
-        blockwise(_multiply_block, out.reshape(-1, 4), p.reshape(-1, 4), q.reshape(-1, 4))
+        K.blockwise(lambda o, a, b: K.store(o, K.hamilton(*K.columns(a), *K.columns(b))),
+                    out.reshape(-1, 4), p.reshape(-1, 4), q.reshape(-1, 4))
     else:
-        _multiply_block(out, p, q)
+        K.store_last(out, K.hamilton(*(p[..., i] for i in range(4)), *(q[..., i] for i in range(4))))
     return out
-
-
-def _hamilton(p0, p1, p2, p3, q0, q1, q2, q3):
-    """The four components of the Hamilton product, for floats or arrays."""
-    return (p0 * q0 - p1 * q1 - p2 * q2 - p3 * q3,
-            p0 * q1 + p1 * q0 + p2 * q3 - p3 * q2,
-            p0 * q2 - p1 * q3 + p2 * q0 + p3 * q1,
-            p0 * q3 + p1 * q2 - p2 * q1 + p3 * q0)
-
-
-def _multiply_block(out, p, q):
-    parts = _hamilton(*(p[..., i] for i in range(4)), *(q[..., i] for i in range(4)))
-    for i in range(4):
-        out[..., i] = parts[i]
 
 
 def quat_conjugate(q) -> np.ndarray:
@@ -148,7 +135,8 @@ def quat_norm(q) -> np.ndarray:
 
     Returns
     -------
-    ndarray, shape (...)
+    float or ndarray, shape (...)
+        A Python float for one quaternion, an array for a batch.
 
     Examples
     --------
@@ -157,7 +145,7 @@ def quat_norm(q) -> np.ndarray:
     2.0
     """
     q = as_quat(q)
-    return np.sqrt(np.einsum("...i,...i->...", q, q))
+    return scalar_or_array(np.sqrt(np.einsum("...i,...i->...", q, q)))
 
 
 def quat_normalize(q) -> np.ndarray:
@@ -219,7 +207,7 @@ def quat_rotate(q, x) -> np.ndarray:
 
     Evaluated as :math:`x + q_0 t + \mathbf{q} \times t`, :math:`t = 2\,\mathbf{q} \times x`
     (the same result as ``matrix_from_quat(q) @ x``, with 15 multiplications).
-    ``q`` is normalised first.
+    A non-unit ``q`` rotates as ``q / |q|`` (each 2 becomes ``2 / |q|^2``).
 
     Parameters
     ----------
@@ -243,33 +231,26 @@ def quat_rotate(q, x) -> np.ndarray:
     """
     qf, xf = floats(q, 4), floats(x, 3)
     if qf is not None and xf is not None:
-        n = math.sqrt(qf[0] ** 2 + qf[1] ** 2 + qf[2] ** 2 + qf[3] ** 2)
-        if n >= 1e-300:
-            return np.array(_rotate(*(c / n for c in qf), *xf))
-    q = quat_normalize(q)
+        n2 = qf[0] * qf[0] + qf[1] * qf[1] + qf[2] * qf[2] + qf[3] * qf[3]
+        if n2 < K.TINY:
+            raise ValueError(_ZERO_QUAT)
+        return np.array(K.rotate(*qf, *xf, n2))
+    q = as_quat(q)
     x = as_vector(x, "x")
     out = np.empty(np.broadcast_shapes(x.shape[:-1], q.shape[:-1]) + (3,))
+
+    def rotated(out, q, x):
+        w, v0, v1, v2 = (q[..., i] for i in range(4))
+        n2 = w * w + v0 * v0 + v1 * v1 + v2 * v2
+        if n2.min(initial=np.inf) < K.TINY:
+            raise ValueError(_ZERO_QUAT)
+        K.store(out, K.rotate(w, v0, v1, v2, *(x[..., i] for i in range(3)), n2))
+
     if q.shape[:-1] == x.shape[:-1]:
-        blockwise(_rotate_block, out.reshape(-1, 3), q.reshape(-1, 4), x.reshape(-1, 3))
+        K.blockwise(rotated, out.reshape(-1, 3), q.reshape(-1, 4), x.reshape(-1, 3))
     else:
-        _rotate_block(out, q, x)
+        rotated(out, q, x)
     return out
-
-
-def _rotate(w, v0, v1, v2, x0, x1, x2):
-    """x + w t + v x t with t = 2 v x x: the vector part of q p q* for unit q."""
-    t0 = 2.0 * (v1 * x2 - v2 * x1)
-    t1 = 2.0 * (v2 * x0 - v0 * x2)
-    t2 = 2.0 * (v0 * x1 - v1 * x0)
-    return (x0 + w * t0 + (v1 * t2 - v2 * t1),
-            x1 + w * t1 + (v2 * t0 - v0 * t2),
-            x2 + w * t2 + (v0 * t1 - v1 * t0))
-
-
-def _rotate_block(out, q, x):
-    parts = _rotate(*(q[..., i] for i in range(4)), *(x[..., i] for i in range(3)))
-    for i in range(3):
-        out[..., i] = parts[i]
 
 
 def matrix_from_quat(q) -> np.ndarray:
@@ -305,54 +286,24 @@ def matrix_from_quat(q) -> np.ndarray:
     v = floats(q, 4)
     if v is not None:
         n2 = v[0] * v[0] + v[1] * v[1] + v[2] * v[2] + v[3] * v[3]
-        if n2 < 1e-300:
+        if n2 < K.TINY:
             raise ValueError(_ZERO_QUAT)
-        return np.array(_matrix_entries(*v, n2)).reshape(3, 3)
+        return K.matrix(K.quat_matrix(*v, n2))
     q = as_quat(q)
     R = np.empty(q.shape[:-1] + (3, 3))
-    blockwise(_matrix_block, R.reshape(-1, 9), q.reshape(-1, 4))
+    K.blockwise(_matrix_block, R.reshape(-1, 9), q.reshape(-1, 4))
     return R
-
-
-def _matrix_entries(w, x, y, z, n2):
-    """The nine entries of the rotation matrix of q = (w, x, y, z) with |q|^2 = n2."""
-    s = 2.0 / n2
-    x2, y2, z2 = x * s, y * s, z * s
-    xx, yy, zz = x * x2, y * y2, z * z2
-    xy, xz, yz = x * y2, x * z2, y * z2
-    wx, wy, wz = w * x2, w * y2, w * z2
-    return (1.0 - (yy + zz), xy - wz, xz + wy,
-            xy + wz, 1.0 - (xx + zz), yz - wx,
-            xz - wy, yz + wx, 1.0 - (xx + yy))
 
 
 _ZERO_QUAT = "q has zero length: a zero quaternion does not define a rotation"
 
 
 def _matrix_block(out, q):
-    # The formula of _matrix_entries, written with out= into one (9, n) buffer: about 10 %
-    # faster on batches than stacking its nine results.  tests/test_single_fast_path.py pins
-    # the two versions together.  Contiguous component rows keep every operation a SIMD loop.
-    w, x, y, z = np.ascontiguousarray(q.T)
+    w, x, y, z = K.columns(q)
     n2 = w * w + x * x + y * y + z * z
-    if (n2 < 1e-300).any():
+    if n2.min() < K.TINY:
         raise ValueError(_ZERO_QUAT)
-    s = 2.0 / n2
-    x2, y2, z2 = x * s, y * s, z * s
-    xx, yy, zz = x * x2, y * y2, z * z2
-    xy, xz, yz = x * y2, x * z2, y * z2
-    wx, wy, wz = w * x2, w * y2, w * z2
-    e = np.empty((9, len(w)))
-    np.subtract(1.0, np.add(yy, zz, out=e[0]), out=e[0])
-    np.subtract(xy, wz, out=e[1])
-    np.add(xz, wy, out=e[2])
-    np.add(xy, wz, out=e[3])
-    np.subtract(1.0, np.add(xx, zz, out=e[4]), out=e[4])
-    np.subtract(yz, wx, out=e[5])
-    np.subtract(xz, wy, out=e[6])
-    np.add(yz, wx, out=e[7])
-    np.subtract(1.0, np.add(xx, yy, out=e[8]), out=e[8])
-    out[...] = e.T
+    K.store(out, K.quat_matrix(w, x, y, z, n2))
 
 
 def canonical_quat(q) -> np.ndarray:
@@ -418,52 +369,11 @@ def quat_from_matrix(R, atol: float = ROTATION_ATOL) -> np.ndarray:
     """
     v = rotation_floats(R, "R", atol)
     if v is not None:
-        return np.array(_markley_floats(*v))
+        return np.array(K.markley(*v, K.PY))
     R = as_rotation_matrix(R, "R", atol)
     q = np.empty(R.shape[:-2] + (4,))
-    blockwise(_markley_block, q.reshape(-1, 4), R.reshape(-1, 9))
+    K.blockwise(lambda o, r: K.store(o, K.markley(*K.columns(r), K.NP)), q.reshape(-1, 4), R.reshape(-1, 9))
     return q
-
-
-def _markley_candidates(r00, r01, r02, r10, r11, r12, r20, r21, r22):
-    """The four rows of 4 q q^T (Markley 2008), each proportional to q."""
-    d0 = r00 + r11 + r22
-    a, b, c = r21 - r12, r02 - r20, r10 - r01
-    e, f, g = r01 + r10, r02 + r20, r12 + r21
-    return (
-        (1.0 + d0, a, b, c),
-        (a, 1.0 + r00 - r11 - r22, e, f),
-        (b, e, 1.0 - r00 + r11 - r22, g),
-        (c, f, g, 1.0 - r00 - r11 + r22),
-    )
-
-
-def _markley_floats(*r):
-    cand = _markley_candidates(*r)
-    k = max(range(4), key=lambda i: cand[i][i])
-    w, x, y, z = cand[k]
-    n = math.sqrt(w * w + x * x + y * y + z * z)
-    if w < 0 or (w == 0 and (x < 0 or (x == 0 and (y < 0 or (y == 0 and z < 0))))):
-        n = -n
-    return (w / n + 0.0, x / n + 0.0, y / n + 0.0, z / n + 0.0)
-
-
-def _markley_block(out, r):
-    cand = _markley_candidates(*np.ascontiguousarray(r.T))
-    diag = [cand[i][i] for i in range(4)]
-    pick = [diag[0] >= np.maximum.reduce(diag[1:]),
-            diag[1] >= np.maximum(diag[2], diag[3]),
-            diag[2] >= diag[3]]
-    for i in range(4):
-        out[:, i] = np.where(pick[0], cand[0][i],
-                             np.where(pick[1], cand[1][i], np.where(pick[2], cand[2][i], cand[3][i])))
-    n = np.sqrt(np.einsum("ij,ij->i", out, out))
-    n = np.where(out[:, 0] < 0, -n, n)
-    out /= n[:, None]
-    out += 0.0  # -0.0 -> 0.0
-    tie = np.flatnonzero(out[:, 0] == 0)
-    if tie.size:
-        out[tie] = canonical_quat(out[tie])
 
 
 def quat_from_axis_angle(axis, angle) -> np.ndarray:
@@ -494,17 +404,13 @@ def quat_from_axis_angle(axis, angle) -> np.ndarray:
     if v is not None and isinstance(angle, (float, int)) and not isinstance(angle, bool) \
             and math.isfinite(angle):
         n = math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
-        if n >= 1e-300:
-            s = math.sin(0.5 * angle) / n
-            return np.array([math.cos(0.5 * angle), s * v[0], s * v[1], s * v[2]])
+        if n >= K.TINY:
+            return np.array(K.quat_from_axis_angle(v[0] / n, v[1] / n, v[2] / n, angle, K.PY))
     axis = as_vector(axis, "axis")
     angle = as_angles(angle, "angle")
     v = axis / nonzero_norm(axis, "axis", "axis")[..., None]
-    half = 0.5 * angle
-    shape = np.broadcast_shapes(v.shape[:-1], half.shape)
-    q = np.empty(shape + (4,))
-    q[..., 0] = np.cos(half)
-    q[..., 1:] = np.sin(half)[..., None] * v
+    q = np.empty(np.broadcast_shapes(v.shape[:-1], angle.shape) + (4,))
+    K.store_last(q, K.quat_from_axis_angle(v[..., 0], v[..., 1], v[..., 2], angle, K.NP))
     return q
 
 
@@ -520,7 +426,7 @@ def axis_angle_from_quat(q):
     -------
     axis : ndarray, shape (..., 3)
         Unit axis; ``[1, 0, 0]`` for the identity, whose axis is arbitrary.
-    angle : ndarray, shape (...)
+    angle : float or ndarray, shape (...)
         In [0, pi].
 
     Examples
@@ -537,7 +443,7 @@ def axis_angle_from_quat(q):
     angle = 2.0 * np.arctan2(s, q[..., 0])
     safe = np.where(s > 0, s, 1.0)
     axis = np.where((s > 0)[..., None], v / safe[..., None], [1.0, 0.0, 0.0])
-    return axis, angle
+    return axis, scalar_or_array(angle)
 
 
 def quat_to_xyzw(q) -> np.ndarray:

@@ -23,6 +23,7 @@ import math
 
 import numpy as np
 
+from . import _kernels as K
 from ._arrays import (
     ROTATION_ATOL,
     as_angles,
@@ -30,6 +31,7 @@ from ._arrays import (
     as_rotation_matrix,
     as_vector,
     defects,
+    scalar_or_array,
 )
 
 __all__ = [
@@ -46,21 +48,12 @@ __all__ = [
 
 
 def _principal(t, axis: int, name: str) -> np.ndarray:
+    """Check, then the kernel: one angle on floats, a batch on arrays."""
     if isinstance(t, (float, int)) and not isinstance(t, bool) and math.isfinite(t):
-        R = [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0]   # one angle: plain floats, no temporaries
-        c, s = math.cos(t), math.sin(t)
-        j, k = (axis + 1) % 3, (axis + 2) % 3
-        R[4 * j], R[4 * k], R[3 * j + k], R[3 * k + j] = c, c, -s, s
-        return np.array(R).reshape(3, 3)
+        return K.matrix(K.principal(axis, math.cos(t), math.sin(t)))
     t = as_angles(t, name)
-    c, s = np.cos(t), np.sin(t)
-    R = np.zeros(t.shape + (3, 3))
-    j, k = (axis + 1) % 3, (axis + 2) % 3
-    R[..., axis, axis] = 1.0
-    R[..., j, j] = c
-    R[..., k, k] = c
-    R[..., j, k] = -s
-    R[..., k, j] = s
+    R = np.empty(t.shape + (3, 3))
+    K.store_last(R.reshape(t.shape + (9,)), K.principal(axis, np.cos(t), np.sin(t)))
     return R
 
 
@@ -304,7 +297,7 @@ def angle_between(R1, R2) -> np.ndarray:
 
     Returns
     -------
-    angle : ndarray, shape (...)
+    angle : float or ndarray, shape (...)
         In radians, in [0, pi].
 
     Examples
@@ -321,7 +314,7 @@ def angle_between(R1, R2) -> np.ndarray:
                   A[..., 1, 0] - A[..., 0, 1]], axis=-1)
     s = 0.5 * np.linalg.norm(w, axis=-1)
     c = 0.5 * (A[..., 0, 0] + A[..., 1, 1] + A[..., 2, 2] - 1.0)
-    return np.arctan2(s, c)
+    return scalar_or_array(np.arctan2(s, c))
 
 
 def random_rotations(n=None, rng=None) -> np.ndarray:
