@@ -11,6 +11,8 @@ takes the kernels' Python-float path (:mod:`orientlab._kernels`).
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from . import _kernels as K
@@ -28,6 +30,8 @@ __all__ = [
     "rotation_floats",
     "nonzero_norm",
     "scalar_or_array",
+    "axis_angle_floats",
+    "as_axis_angle",
 ]
 
 #: Default tolerance for accepting a matrix as a rotation (orthonormality and det).
@@ -125,6 +129,25 @@ def rotation_floats(R, name: str = "R", atol: float = ROTATION_ATOL):
         if err > atol or det < 0:
             as_rotation_matrix(R, name, atol)
     return v
+
+
+def axis_angle_floats(axis, angle):
+    """``(x, y, z, angle)`` as Python floats with the axis normalised, for one finite non-zero
+    axis and one finite angle (the fast path); None otherwise."""
+    v = floats(axis, 3)
+    if v is None or not isinstance(angle, (float, int)) or isinstance(angle, bool) \
+            or not math.isfinite(angle):
+        return None
+    n = math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
+    return None if n < K.TINY else (v[0] / n, v[1] / n, v[2] / n, float(angle))
+
+
+def as_axis_angle(axis, angle):
+    """Unit axes of shape (..., 3) and angles, checked, with their broadcast shape."""
+    axis = as_vector(axis, "axis")
+    angle = as_angles(angle, "angle")
+    v = axis / nonzero_norm(axis, "axis", "axis")[..., None]
+    return v, angle, np.broadcast_shapes(v.shape[:-1], angle.shape)
 
 
 def scalar_or_array(x):

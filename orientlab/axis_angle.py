@@ -22,7 +22,7 @@ import math
 import numpy as np
 
 from . import _kernels as K
-from ._arrays import ROTATION_ATOL, as_angles, as_vector, floats, nonzero_norm, rotation_floats
+from ._arrays import ROTATION_ATOL, as_axis_angle, axis_angle_floats, rotation_floats
 
 __all__ = ["matrix_from_axis_angle", "axis_angle_from_matrix"]
 
@@ -55,16 +55,10 @@ def matrix_from_axis_angle(axis, angle) -> np.ndarray:
     >>> np.allclose(matrix_from_axis_angle([0, 1, 0], 0.7), rot_y(0.7))
     True
     """
-    v = floats(axis, 3)
-    if v is not None and isinstance(angle, (float, int)) and not isinstance(angle, bool) \
-            and math.isfinite(angle):
-        n = math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
-        if n >= K.TINY:
-            return K.matrix(K.rodrigues(v[0] / n, v[1] / n, v[2] / n, angle, K.PY))
-    axis = as_vector(axis, "axis")
-    angle = as_angles(angle, "angle")
-    v = axis / nonzero_norm(axis, "axis", "axis")[..., None]
-    shape = np.broadcast_shapes(v.shape[:-1], angle.shape)
+    one = axis_angle_floats(axis, angle)
+    if one is not None:
+        return K.matrix(K.rodrigues(*one, K.PY))
+    v, angle, shape = as_axis_angle(axis, angle)
     R = np.empty(shape + (3, 3))
     K.store_last(R.reshape(shape + (9,)), K.rodrigues(v[..., 0], v[..., 1], v[..., 2], angle, K.NP))
     return R

@@ -27,17 +27,16 @@ angle : array_like, shape (...)
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from . import _kernels as K
 from ._arrays import (
     ROTATION_ATOL,
-    as_angles,
+    as_axis_angle,
     as_quat,
     as_rotation_matrix,
     as_vector,
+    axis_angle_floats,
     floats,
     nonzero_norm,
     rotation_floats,
@@ -400,16 +399,11 @@ def quat_from_axis_angle(axis, angle) -> np.ndarray:
     >>> np.allclose(quat_from_axis_angle([0, 0, 2], np.pi), [0, 0, 0, 1])
     True
     """
-    v = floats(axis, 3)
-    if v is not None and isinstance(angle, (float, int)) and not isinstance(angle, bool) \
-            and math.isfinite(angle):
-        n = math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
-        if n >= K.TINY:
-            return np.array(K.quat_from_axis_angle(v[0] / n, v[1] / n, v[2] / n, angle, K.PY))
-    axis = as_vector(axis, "axis")
-    angle = as_angles(angle, "angle")
-    v = axis / nonzero_norm(axis, "axis", "axis")[..., None]
-    q = np.empty(np.broadcast_shapes(v.shape[:-1], angle.shape) + (4,))
+    one = axis_angle_floats(axis, angle)
+    if one is not None:
+        return np.array(K.quat_from_axis_angle(*one, K.PY))
+    v, angle, shape = as_axis_angle(axis, angle)
+    q = np.empty(shape + (4,))
     K.store_last(q, K.quat_from_axis_angle(v[..., 0], v[..., 1], v[..., 2], angle, K.NP))
     return q
 
