@@ -451,3 +451,33 @@ def test_a_hostile_but_correct_answer_and_a_lookup_table_in_a_class_of_three(tmp
                               "WHERE s.student = 'c-lookup' AND r.exercise = 'summary.inverse'").fetchone()
     assert "hidden grading input" in message
     assert (tmp_path / "course.secret").stat().st_mode & 0o777 == 0o600
+
+
+@pytest.mark.parametrize("sandboxed", [False, True], ids=["no sandbox", "sandbox"])
+def test_no_kernel_outlives_its_notebook(tmp_path, sandboxed):
+    """A class of 1600 notebooks must not leave 1600 kernels (or zombies) behind: after each
+    notebook the grader has no child process left."""
+    import os
+    import subprocess
+    import time
+
+    from orientlab.grading.kernel import notebook_exercises, run_notebook
+
+    if sandboxed and bwrap() is None:
+        pytest.skip("needs bubblewrap")
+
+    def children() -> set[str]:
+        out = subprocess.run(["pgrep", "-P", str(os.getpid()), "-a"], capture_output=True, text=True)
+        return set(out.stdout.strip().splitlines())
+
+    before = children()                  # e.g. multiprocessing's resource tracker from other tests
+    name = "02-principal-rotations"
+    report = run_notebook(source(name), tmp_path, notebook_exercises(name), cell_timeout=CELL_TIMEOUT,
+                          timeout=120, memory_mb=2048, sandboxed=sandboxed, notebook_name=name)
+    assert len(report.payload) == len(notebook_exercises(name))
+    for _ in range(20):
+        left = children() - before
+        if not left:
+            break
+        time.sleep(0.1)
+    assert left == set(), f"left behind: {left}"

@@ -216,7 +216,7 @@ def _session(nb, cells: list[int], pending: list[dict], workdir: Path, *, cell_t
 
 def _run_session(client, nb, cells, pending, out, launch, cell_timeout, deadline) -> _Session:
     try:
-        with client.setup_kernel(**launch):
+        with client.setup_kernel(cleanup_kc=True, **launch):   # shut it down: we own it
             for index in cells:
                 remaining = deadline - time.monotonic()
                 if remaining <= 0:
