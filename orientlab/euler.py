@@ -124,6 +124,15 @@ def _frame(i: int, j: int):
     return entries, tuple((n, negate) for _, n, negate in gather), not even
 
 
+@cache
+def _permuter(table: tuple):
+    """A function taking nine entries to ``(±e[src] for src, negate in table)``, built once per
+    signed permutation: a tuple display is about twice as fast as a loop over the table, and the
+    same code serves floats and arrays."""
+    body = ", ".join(f"{'-' if negate else ''}e[{src}]" for src, negate in table)
+    return eval(f"lambda e: ({body},)")  # noqa: S307 - built from the fixed table above, no input
+
+
 _HALF_PI = 0.5 * math.pi
 
 
@@ -210,7 +219,7 @@ def _euler_matrix_entries(i, j, k, extrinsic, a, b, c, m=NP):
         a, c = c, a
     _, gather, flip_c = _frame(i, j)
     M = _xyx_matrix(a, b, c, m) if i == k else _xyz_matrix(a, b, -c if flip_c else c, m)
-    return [-M[n] if negate else M[n] for n, negate in gather]
+    return _permuter(gather)(M)
 
 
 def euler_from_matrix(R, seq: str, degrees: bool = False, atol: float = ROTATION_ATOL):
@@ -304,8 +313,7 @@ def _decompose(R, seq, atol, label):
 def _decompose_entries(i, j, k, r, m):
     """(a, b, c, distance to lock) for intrinsic axes (i, j, k) from the 9 entries r of R."""
     entries, _, flip_c = _frame(i, j)
-    m00, m01, m02, m10, m11, m12, m20, m21, m22 = [
-        -r[src] if negate else r[src] for src, negate in entries]
+    m00, m01, m02, m10, m11, m12, m20, m21, m22 = _permuter(entries)(r)
     if i == k:
         b = m.atan2(m.hypot(m01, m02), m00)
         a = m.atan2(m10, -m20)
