@@ -22,7 +22,7 @@ import numpy as np
 
 from .exercises import REGISTRY, Exercise
 from .kinds import output_of, plain
-from .probes import read_answer
+from .probes import CallTimeout, read_answer, time_limit
 from .result import Result, result
 from .symbolic_judge import judge_tree
 
@@ -374,8 +374,6 @@ def judge_payload(exercises, payload, reason: str, secret: bytes | None = None) 
     :data:`JUDGE_SECONDS` and only itself; an exercise missing from it is "invalid", with
     ``reason`` (why the notebook did not finish) as the message.
     """
-    from .probes import CallTimeout, time_limit
-
     out = []
     for ex in exercises:
         item = payload.get(ex.id) if isinstance(payload, dict) else None

@@ -57,6 +57,17 @@ def _notebook_list(text: str) -> list[str]:
     return [n.strip().removesuffix(".ipynb") for n in text.split(",") if n.strip()]
 
 
+def _kernel_limits(parser) -> None:
+    """--cell-timeout, --timeout and --memory: the limits of each grading kernel."""
+    d = DEFAULTS
+    parser.add_argument("--cell-timeout", type=float, default=d["cell_timeout"], metavar="S",
+                        help=f"seconds per cell (default: {d['cell_timeout']:g})")
+    parser.add_argument("--timeout", type=float, default=d["timeout"], metavar="S",
+                        help=f"seconds per notebook (default: {d['timeout']:g})")
+    parser.add_argument("--memory", type=int, default=d["memory"], metavar="MB",
+                        help=f"memory limit of each kernel in MB (default: {d['memory']}; 0 = none)")
+
+
 def build_parser() -> argparse.ArgumentParser:
     d = DEFAULTS
     parser = argparse.ArgumentParser(prog="orientlab", description="orientlab instructor tools")
@@ -79,12 +90,7 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--gradescope", default=d["gradescope"], metavar="RESULTS_JSON",
                    help="also write Gradescope's results.json here")
     g.add_argument("--jobs", type=int, default=d["jobs"], help=f"parallel workers (default: {d['jobs']})")
-    g.add_argument("--cell-timeout", type=float, default=d["cell_timeout"], metavar="S",
-                   help=f"seconds per cell (default: {d['cell_timeout']:g})")
-    g.add_argument("--timeout", type=float, default=d["timeout"], metavar="S",
-                   help=f"seconds per notebook (default: {d['timeout']:g})")
-    g.add_argument("--memory", type=int, default=d["memory"], metavar="MB",
-                   help=f"memory limit of each kernel in MB (default: {d['memory']}; 0 = none)")
+    _kernel_limits(g)
     g.add_argument("--force", action="store_true", help="re-grade submissions whose hash is unchanged")
     g.add_argument("--no-sandbox", dest="sandbox", action="store_false",
                    help="run the kernels without bubblewrap (they then run as you, with your files "
@@ -111,12 +117,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help=f"course secret to include (default: {d['secret']}; made if missing)")
     z.add_argument("--notebooks", type=_notebook_list, default=None, metavar="A,B",
                    help="the notebooks this Gradescope assignment grades (default: all)")
-    z.add_argument("--cell-timeout", type=float, default=d["cell_timeout"], metavar="S",
-                   help=f"seconds per cell (default: {d['cell_timeout']:g})")
-    z.add_argument("--timeout", type=float, default=d["timeout"], metavar="S",
-                   help=f"seconds per notebook (default: {d['timeout']:g})")
-    z.add_argument("--memory", type=int, default=d["memory"], metavar="MB",
-                   help=f"memory limit of each kernel in MB (default: {d['memory']})")
+    _kernel_limits(z)
     return parser
 
 

@@ -51,6 +51,21 @@ def printable(text, limit: int = 1000) -> str:
     return " ".join(clean.split())[:limit]
 
 
+#: How a reason to review a submission starts (the grader's forgery flags, CSV column "review").
+REVIEW = "review: "
+
+
+def split_reason(reason: str) -> tuple[list[str], list[str]]:
+    """A submission's stored reason (parts joined by "; ") as (notes, reasons to review)."""
+    notes, review = [], []
+    for part in filter(None, (p.strip() for p in (reason or "").split("; "))):
+        if part.startswith(REVIEW):
+            review.append(part.removeprefix(REVIEW))
+        else:
+            notes.append(part)
+    return notes, review
+
+
 def csv_cell(text) -> str:
     """A CSV cell a spreadsheet shows as text: printable, and a leading = + - @ made harmless."""
     t = printable(text)
@@ -81,9 +96,9 @@ def export_csv(conn, path: Path) -> None:
     for student, by_ex in gradebook.scores(conn).items():
         notes, review = [], []
         for s in gradebook.submissions(conn, student):
-            for part in filter(None, (p.strip() for p in (s["reason"] or "").split("; "))):
-                (review if part.startswith("review: ") else notes).append(
-                    f"{s['notebook']}: {part.removeprefix('review: ')}")
+            these, flags = split_reason(s["reason"])
+            notes += [f"{s['notebook']}: {part}" for part in these]
+            review += [f"{s['notebook']}: {part}" for part in flags]
         row = [by_ex.get(i, 0.0) for i in ids]
         w.writerow([csv_cell(student), *[f"{v:g}" for v in row], f"{sum(row):g}",
                     f"{sum(maxima.values()):g}", csv_cell("; ".join(notes)), csv_cell("; ".join(review))])
@@ -127,9 +142,9 @@ def gradescope_results(conn, student: str) -> dict:
     order = {ex_id: i for i, ex_id in enumerate(REGISTRY)}
     rows, notes, review = [], [], []
     for s in gradebook.submissions(conn, student):
-        for part in filter(None, (p.strip() for p in (s["reason"] or "").split("; "))):
-            (review if part.startswith("review: ") else notes).append(
-                f"{s['notebook']}: {printable(part.removeprefix('review: '), 300)}")
+        these, flags = split_reason(s["reason"])
+        notes += [f"{s['notebook']}: {printable(part, 300)}" for part in these]
+        review += [f"{s['notebook']}: {printable(part, 300)}" for part in flags]
         rows += gradebook.results(conn, s["id"])
     rows.sort(key=lambda r: order.get(r["exercise_id"], len(order)))
     tests = []

@@ -12,7 +12,6 @@ from __future__ import annotations
 import hashlib
 import multiprocessing
 import os
-import subprocess
 import sys
 import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -25,17 +24,15 @@ from ..checker.core import judge_payload
 from ..checker.exercises import REGISTRY
 from ..checker.result import result
 from . import gradebook
-from .exports import export_csv, export_feedback, export_gradescope, printable
+from .exports import REVIEW, export_csv, export_feedback, export_gradescope, printable
 from .kernel import notebook_exercises, read_regular, run_notebook
 from .options import GradeOptions, GradingError, RunOptions
-from .sandbox import INSTALL_HINT, bwrap
+from .sandbox import INSTALL_HINT, bwrap, sandbox_problem
 from .secret import SecretError, load_or_create
 from .tamper import scan
 
 #: Largest submitted notebook read (bytes).
 MAX_NOTEBOOK_BYTES = 20 * 1024 * 1024
-#: How a submission flagged for review starts its reason (CSV column "review").
-REVIEW = "review: "
 #: Statuses that a re-run grades again even when the file is unchanged (the grader failed, not
 #: the student).
 RETRY = ("error",)
@@ -172,16 +169,13 @@ def _sandbox_check(sandbox: bool) -> None:
               "network; a submission can read, change or delete anything you can (README, threat model)",
               file=sys.stderr)
         return
-    exe = bwrap()
-    if exe is None:
+    if bwrap() is None:
         raise GradingError("bubblewrap (bwrap) is needed to sandbox the grading kernels and is not "
                            f"installed; install it with: {INSTALL_HINT} (or pass --no-sandbox to "
                            "grade without a sandbox)")
-    probe = subprocess.run([exe, "--unshare-all", "--ro-bind", "/", "/", "true"], capture_output=True,
-                           text=True)
-    if probe.returncode != 0:
-        raise GradingError("bubblewrap cannot create a sandbox here "
-                           f"({printable(probe.stderr, 200) or 'exit ' + str(probe.returncode)}); "
+    problem = sandbox_problem()
+    if problem:
+        raise GradingError(f"bubblewrap cannot create a sandbox here ({printable(problem, 200)}); "
                            "pass --no-sandbox to grade without one")
 
 

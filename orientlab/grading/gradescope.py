@@ -19,7 +19,6 @@ import argparse
 import io
 import json
 import os
-import subprocess
 import sys
 import tempfile
 import time
@@ -30,7 +29,7 @@ from . import grade
 from .exports import printable, write_atomic
 from .kernel import read_regular
 from .options import DEFAULTS, GradingError
-from .sandbox import bwrap
+from .sandbox import sandbox_problem
 from .secret import SecretError, load_or_create
 
 DEFAULT_OUT = "autograder.zip"
@@ -151,14 +150,6 @@ def _collect(submission: Path, names: list[str], dest: Path) -> list[str]:
     return notes
 
 
-def _sandbox_works() -> bool:
-    exe = bwrap()
-    if exe is None:
-        return False
-    probe = subprocess.run([exe, "--unshare-all", "--ro-bind", "/", "/", "true"], capture_output=True)
-    return probe.returncode == 0
-
-
 def run(root="/autograder") -> dict:
     """Grade ``root/submission`` into ``root/results/results.json``; returns the results."""
     root = Path(root)
@@ -172,10 +163,12 @@ def run(root="/autograder") -> dict:
         student = tmp / "submissions" / "submission"
         student.mkdir(parents=True)
         notes = _collect(root / "submission", config["notebooks"], student)
-        sandbox = _sandbox_works()
+        problem = sandbox_problem()
+        sandbox = problem is None
         if not sandbox:
-            print("bubblewrap cannot sandbox here; grading inside Gradescope's own container, which "
-                  "holds this one submission and is discarded afterwards", file=sys.stderr)
+            print(f"bubblewrap cannot sandbox here ({printable(problem, 200)}); grading inside "
+                  "Gradescope's own container, which holds this one submission and is discarded "
+                  "afterwards", file=sys.stderr)
         grade.main(submissions=tmp / "submissions", db=tmp / "gradebook.sqlite", csv=tmp / "grades.csv",
                    feedback=None, gradescope=tmp / "results.json", jobs=1,
                    cell_timeout=config["cell_timeout"], timeout=config["timeout"],

@@ -29,7 +29,8 @@ from pathlib import Path
 
 from ..checker.exercises import REGISTRY
 from . import gradebook
-from .exports import printable, write_atomic
+from .exports import printable, split_reason, write_atomic
+from .grade import notebooks
 from .options import DEFAULTS
 
 DEFAULT_DB = DEFAULTS["db"]
@@ -54,7 +55,6 @@ OTHER = {
     "low precision": "right only to about 1e-6 (float32 or rounding)",
     "unfinished dependency": "calls a function that is not finished",
 }
-REVIEW = "review: "
 
 
 class ReportError(RuntimeError):
@@ -146,13 +146,13 @@ def count(conn) -> ClassCounts:
                     ex.other[key] += 1
         sub = (r["student"], r["notebook"])
         by_submission[sub][r["exercise_id"]] = r["status"]
-        submission_status[sub] = r["submission_status"]
-        review = [p.removeprefix(REVIEW) for p in (r["reason"] or "").split("; ") if p.startswith(REVIEW)]
-        if review:
-            flagged[sub] = "; ".join(review)
+        if sub not in submission_status:                # once per submission, not per exercise
+            submission_status[sub] = r["submission_status"]
+            review = split_reason(r["reason"])[1]
+            if review:
+                flagged[sub] = "; ".join(review)
     stopped: dict[str, Counter] = {}
-    notebooks = sorted({ex.notebook for ex in REGISTRY.values()})
-    for nb in notebooks:
+    for nb in notebooks():
         order = [ex.id for ex in REGISTRY.values() if ex.notebook == nb]
         c = Counter()
         for student in students:

@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import os
 import shutil
+import subprocess
 import sys
 from pathlib import Path
 
@@ -50,6 +51,17 @@ class SandboxUnavailable(RuntimeError):
 
 def bwrap() -> str | None:
     return shutil.which("bwrap")
+
+
+def sandbox_problem() -> str | None:
+    """Why bubblewrap cannot make a sandbox on this machine (not installed, namespaces refused),
+    or None when it can: one trial run of an empty sandbox."""
+    exe = bwrap()
+    if exe is None:
+        return f"bubblewrap (bwrap) is not installed; install it with: {INSTALL_HINT}"
+    probe = subprocess.run([exe, "--unshare-all", "--ro-bind", "/", "/", "true"], capture_output=True,
+                           text=True)
+    return None if probe.returncode == 0 else (probe.stderr.strip() or f"exit {probe.returncode}")
 
 
 def _python_roots() -> list[str]:
