@@ -15,15 +15,33 @@ TEST_ENV := MPLBACKEND=Agg
 # Jupyter refuses to run as root without --allow-root (containers and CI run as root).
 ROOT_FLAG := $(shell [ "$$(id -u)" = 0 ] && echo --allow-root)
 
-.PHONY: all venv lab practice test lint unit notebooks browser bench bench-grading release grade clean
+.PHONY: all venv upgrade lab practice test lint unit notebooks browser bench bench-grading release grade clean
 
 all: test
 
-$(STAMP): pyproject.toml requirements.txt
+# requirements.txt is the lock: the exact version of every runtime and dev dependency that
+# `make test` passed with (one row per Python where versions differ). Every install path takes
+# it as constraints: here, the Gradescope bundle's setup.sh, environment.yml. uv installs it
+# (several times faster than pip on a new venv); plain pip when uv cannot be installed.
+LOCK := requirements.txt
+UV   := $(BIN)/uv
+$(STAMP): pyproject.toml $(LOCK)
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
-	$(PIP) install --upgrade pip
-	$(PIP) install -e '.[dev]'
+	@if $(PIP) install -c $(LOCK) uv; then \
+	  echo "$(UV) pip install -c $(LOCK) -e '.[dev]'"; \
+	  $(UV) pip install --python $(BIN)/python -q -c $(LOCK) -e '.[dev]'; \
+	else \
+	  echo "uv could not be installed: installing with pip instead"; \
+	  $(PIP) install --upgrade pip && $(PIP) install -c $(LOCK) -e '.[dev]'; \
+	fi
 	touch $(STAMP)
+
+# A new lock from the newest releases that pyproject.toml's ranges allow, then the whole test
+# suite on it; commit requirements.txt only if `make test` passed.
+upgrade: $(STAMP)
+	$(UV) pip compile pyproject.toml --extra dev --universal --python-version 3.10 --upgrade \
+	  --custom-compile-command "make upgrade" -q -o $(LOCK)
+	$(MAKE) --no-print-directory test
 
 venv: $(STAMP)
 

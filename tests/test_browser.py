@@ -73,7 +73,7 @@ class Lab:
                "JUPYTER_RUNTIME_DIR": str(tmp / "runtime"), "JUPYTER_CONFIG_DIR": str(tmp / "config")}
         env.pop("MPLBACKEND", None)
         args = (f"--port={self.port} --ip=127.0.0.1 --ServerApp.token={self.token} "
-                "--ServerApp.port_retries=0 --LabApp.news_url=None")
+                "--ServerApp.port_retries=0 --LabApp.news_url=None --LabApp.expose_app_in_browser=True")
         self.proc = subprocess.Popen(["make", "--no-print-directory", "lab", f"LAB_DIR={folder}",
                                       f"LAB_ARGS={args}"], cwd=ROOT, env=env,
                                      stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
@@ -144,6 +144,13 @@ def log(*words):
         print(time.strftime("%H:%M:%S"), *words, file=f, flush=True)
 
 
+#: JavaScript for the notebook the student is looking at: JupyterLab's own current widget
+#: (window.jupyterapp, exposed by --LabApp.expose_app_in_browser), never a CSS class that says
+#: which tab is hidden (JupyterLab 4.7 hides background tabs with content-visibility instead).
+PANEL = "window.jupyterapp.shell.currentWidget"
+CURRENT = "[data-orientlab-current]"
+
+
 def _open(browser, lab: Lab, name: str):
     log("open", lab.folder.name, name)
     page = browser.new_page(viewport={"width": 1280, "height": 900})
@@ -153,16 +160,27 @@ def _open(browser, lab: Lab, name: str):
     page.on("console", lambda m: errors.append(f"console: {m.text}") if m.type == "error" else None)
     page.goto(lab.url(name))
     log("  loaded")
-    page.wait_for_selector(".jp-Notebook .jp-Cell", timeout=60_000)
+    page.wait_for_function(
+        f"() => {{ const w = window.jupyterapp && {PANEL};"
+        f" return w && w.content && w.content.widgets && w.content.widgets.length > 0"
+        f" && w.context && w.context.path === {json.dumps(name + '.ipynb')}; }}",
+        timeout=60_000, polling=250)
+    page.evaluate(f"() => {{ document.querySelectorAll('{CURRENT}').forEach("
+                  f"e => e.removeAttribute('data-orientlab-current'));"
+                  f" {PANEL}.node.setAttribute('data-orientlab-current', ''); }}")
     log("  cells shown")
     page.wait_for_function(
-        "() => { const s = document.querySelector('.jp-Notebook-ExecutionIndicator');"
-        " return s && s.getAttribute('data-status') === 'idle'"
-        " && [...document.querySelectorAll('.jp-StatusBar-Item')]"
-        "      .some(e => /ipykernel.*\\|\\s*Idle/.test(e.textContent)); }", timeout=60_000, polling=250)
+        f"() => {{ const c = {PANEL}.sessionContext;"
+        " return c && c.isReady && c.session && c.session.kernel"
+        " && c.session.kernel.status === 'idle'; }", timeout=60_000, polling=250)
     _dismiss_dialog(page)
     log("  kernel idle")
     return page, errors
+
+
+def _notebook(page):
+    """The cells of the notebook in view (the current widget marked by _open)."""
+    return page.locator(f"{CURRENT} .jp-Notebook")
 
 
 def _dismiss_dialog(page) -> None:
@@ -179,17 +197,26 @@ def _dismiss_dialog(page) -> None:
         page.wait_for_timeout(1000)
 
 
+#: The Run menu's "Run All Cells" by command id (the menu's own id, or the notebook command's).
+RUN_ALL = ('.lm-Menu-item[data-command="runmenu:run-all"], '
+           '.lm-Menu-item[data-command="notebook:run-all-cells"]')
+
+
 def _run_all(page):
-    """Run > Run All Cells, as a student does; clicked again if the first click did not start
-    the run (right after a kernel start the menu can act before the session is wired up)."""
+    """Run > Run All Cells, as a student does: the menu item is found by its JupyterLab command id
+    (runmenu:run-all, which runs notebook:run-all-cells), which outlives the ARIA roles and labels
+    of a release (4.7 made it a menuitemcheckbox). Clicked again
+    if the first click did not start the run (right after a kernel start the menu can act before
+    the session is wired up)."""
     for attempt in range(4):
         _dismiss_dialog(page)
-        page.get_by_role("menuitem", name="Run", exact=True).click()
-        page.get_by_role("menuitem", name=re.compile(r"^Run All Cells")).click()
+        page.locator(".lm-MenuBar-item").filter(
+            has=page.locator(".lm-MenuBar-itemLabel", has_text=re.compile(r"^Run$"))).click()
+        page.locator(RUN_ALL).click()
         log("  run all" + (f" (click {attempt + 1})" if attempt else ""))
         try:
             page.wait_for_function(
-                "() => [...document.querySelectorAll('.jp-CodeCell .jp-InputPrompt')]"
+                f"() => [...document.querySelectorAll('{CURRENT} .jp-CodeCell .jp-InputPrompt')]"
                 ".some(p => /\\[(\\*|\\d+)\\]/.test(p.textContent))", timeout=15_000, polling=250)
             break
         except sync_api.TimeoutError:
@@ -201,18 +228,18 @@ def _run_all(page):
 
 def _wait_idle(page, timeout=240_000):
     page.wait_for_function(
-        """() => {
-            const prompts = [...document.querySelectorAll('.jp-CodeCell .jp-InputPrompt')];
-            const ind = document.querySelector('.jp-Notebook-ExecutionIndicator');
+        f"""() => {{
+            const prompts = [...document.querySelectorAll('{CURRENT} .jp-CodeCell .jp-InputPrompt')];
+            const c = {PANEL}.sessionContext;
             return prompts.length > 0 && prompts.every(p => /\\[\\d+\\]/.test(p.textContent))
-                && ind && ind.getAttribute('data-status') === 'idle';
-        }""", timeout=timeout, polling=250)
+                && c.session && c.session.kernel && c.session.kernel.status === 'idle';
+        }}""", timeout=timeout, polling=250)
     page.wait_for_timeout(500)
 
 
 def _cells(page) -> list[dict]:
     return page.evaluate(
-        """() => [...document.querySelectorAll('.jp-Notebook .jp-Cell')].map(c => ({
+        f"""() => [...document.querySelectorAll('{CURRENT} .jp-Notebook .jp-Cell')].map(c => ({{
             code: c.classList.contains('jp-CodeCell'),
             source: c.querySelector('.jp-InputArea-editor') ?
                     c.querySelector('.jp-InputArea-editor').innerText : '',
@@ -223,16 +250,16 @@ def _cells(page) -> list[dict]:
             alts: [...c.querySelectorAll('.jp-OutputArea img')].map(i => i.getAttribute('alt') || ''),
             widgets: c.querySelectorAll('.jp-OutputArea .widget-slider, .jp-OutputArea .jupyter-widgets')
                       .length,
-            results: [...c.querySelectorAll('.orientlab-result')].map(r => {
+            results: [...c.querySelectorAll('.orientlab-result')].map(r => {{
                 const s = getComputedStyle(r);
-                return {text: r.innerText, color: s.color, background: s.backgroundColor};
-            }),
-        }))""")
+                return {{text: r.innerText, color: s.color, background: s.backgroundColor}};
+            }}),
+        }}))""")
 
 
 def _shoot_cells(page, stem: Path):
     """A picture of every plotting cell and of every check result, for people to look at."""
-    cells = page.locator(".jp-Notebook .jp-Cell")
+    cells = _notebook(page).locator(".jp-Cell")
     for i in range(cells.count()):
         cell = cells.nth(i)
         if cell.locator(".orientlab-result, .jp-OutputArea img").count():
@@ -309,12 +336,12 @@ def test_a_wrong_answer_typed_in_the_practice_copy_is_named(browser, practice, t
     try:
         page, errors = _open(browser, lab, "02-principal-rotations")
         try:
-            editor = page.locator(".jp-CodeCell .jp-InputArea-editor").filter(has_text="R_x = ...")
+            editor = _notebook(page).locator(".jp-CodeCell .jp-InputArea-editor").filter(has_text="R_x = ...")
             editor.click()
             page.keyboard.press("Control+a")
             page.keyboard.type("R_x = S.rot_x().T")
             _run_all(page)
-            page.locator(".orientlab-result").first.scroll_into_view_if_needed()
+            _notebook(page).locator(".orientlab-result").first.scroll_into_view_if_needed()
             page.screenshot(path=str(SHOTS / "wrong-answer-02.png"))
             texts = [r["text"] for c in _cells(page) for r in c["results"]]
             assert any("Not yet" in t and "transpose" in t for t in texts), texts
@@ -332,12 +359,13 @@ def test_the_sliders_redraw_and_a_saved_notebook_keeps_its_picture(browser, prac
     shutil.copytree(practice, work)
     name = "04-euler-angles"
     lab = Lab(work, tmp_path / "lab", "JupyterLab Light")
-    find = "[...document.querySelectorAll('.jp-CodeCell')].find(c => /rpy_explorer\\(/.test(c.innerText))"
+    find = (f"[...document.querySelectorAll('{CURRENT} .jp-CodeCell')]"
+            ".find(c => /rpy_explorer\\(/.test(c.innerText))")
     try:
         page, errors = _open(browser, lab, name)
         try:
             _run_all(page)
-            cell = page.locator(".jp-CodeCell").filter(has_text="plot.rpy_explorer(")
+            cell = _notebook(page).locator(".jp-CodeCell").filter(has_text="plot.rpy_explorer(")
             alt = cell.locator(".jp-OutputArea img").first.get_attribute("alt")
             assert "roll 20, pitch 10, yaw 45 deg" in alt
             cell.locator(".widget-slider .noUi-handle").first.focus()
@@ -360,7 +388,7 @@ def test_the_sliders_redraw_and_a_saved_notebook_keeps_its_picture(browser, prac
         log("  kernels shut down; reopen", name)
         page, errors = _open(browser, lab, name)
         try:
-            cell = page.locator(".jp-CodeCell").filter(has_text="plot.rpy_explorer(")
+            cell = _notebook(page).locator(".jp-CodeCell").filter(has_text="plot.rpy_explorer(")
             cell.locator(".jp-OutputArea img").first.wait_for(timeout=60_000)
             page.wait_for_timeout(1500)
             assert "model not found" not in cell.inner_text(), "the saved sliders are gone"

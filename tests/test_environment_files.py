@@ -1,9 +1,13 @@
-"""pyproject.toml, requirements.txt and environment.yml list the same packages and versions."""
+"""The lock (requirements.txt) pins what pyproject.toml allows, and every install path uses it."""
 
 import re
+from importlib import metadata
 from pathlib import Path
 
 import pytest
+from packaging.markers import Marker
+from packaging.requirements import Requirement
+from packaging.utils import canonicalize_name
 
 tomllib = pytest.importorskip("tomllib")  # Python 3.11+; the check needs no 3.10 run
 
@@ -12,27 +16,59 @@ ROOT = Path(__file__).resolve().parents[1]
 
 def _pyproject():
     data = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]
-    return data["dependencies"], data["optional-dependencies"]["dev"]
+    return [Requirement(r) for r in data["dependencies"] + data["optional-dependencies"]["dev"]]
 
 
-def _norm(spec):
-    return re.sub(r"\s+", "", spec).lower()
+def _lock() -> dict[str, str]:
+    """name -> pinned version, for the rows of the lock whose marker holds on this Python."""
+    pins = {}
+    for line in (ROOT / "requirements.txt").read_text().splitlines():
+        line = line.split("#")[0].strip()
+        if not line:
+            continue
+        spec, _, marker = line.partition(";")
+        name, sep, version = spec.strip().partition("==")
+        assert sep, f"requirements.txt: {line!r} is not an exact pin (name==version)"
+        if not marker.strip() or Marker(marker).evaluate():
+            assert canonicalize_name(name) not in pins, f"two pins of {name} for this Python"
+            pins[canonicalize_name(name)] = version.strip()
+    return pins
 
 
-def test_requirements_txt_is_the_runtime_dependencies():
-    runtime, _ = _pyproject()
-    lines = [ln.strip() for ln in (ROOT / "requirements.txt").read_text().splitlines()
-             if ln.strip() and not ln.startswith("#")]
-    assert sorted(map(_norm, lines)) == sorted(map(_norm, runtime))
+def test_the_lock_pins_every_dependency_inside_its_range():
+    pins = _lock()
+    for req in _pyproject():
+        name = canonicalize_name(req.name)
+        assert name in pins, f"{req} is in pyproject.toml but not pinned in requirements.txt"
+        assert req.specifier.contains(pins[name], prereleases=True), \
+            f"requirements.txt pins {name}=={pins[name]}, outside pyproject.toml's {req}"
 
 
-def test_environment_yml_has_runtime_and_dev_dependencies():
-    runtime, dev = _pyproject()
+def test_this_environment_is_the_lock():
+    """make venv installed exactly the locked versions (a path that ignores the lock fails here)."""
+    pins = _lock()
+    wrong = {}
+    for name, version in pins.items():
+        try:
+            installed = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            installed = None
+        if installed != version:
+            wrong[name] = (version, installed)
+    assert not wrong, f"locked vs installed: {wrong}"
+
+
+def test_environment_yml_installs_the_lock():
     text = (ROOT / "environment.yml").read_text()
     assert "conda-forge" in text
-    listed = {_norm(m) for m in re.findall(r"^\s*-\s*([A-Za-z0-9_.-]+[<>=!~][^\s#]*)", text, re.M)}
-    missing = [d for d in runtime + dev if _norm(d) not in listed]
-    assert not missing, missing
+    assert re.search(r"^\s*-\s*-c requirements\.txt\s*$", text, re.M), text
+    assert re.search(r"^\s*-\s*-e \.\[dev\]\s*$", text, re.M), text
+
+
+def test_make_installs_the_lock():
+    text = (ROOT / "Makefile").read_text()
+    assert "LOCK := requirements.txt" in text
+    assert text.count("-c $(LOCK) -e '.[dev]'") >= 2, "both the uv and the pip path take the lock"
 
 
 @pytest.mark.parametrize("version", ["3.10"])
@@ -40,3 +76,5 @@ def test_python_floor_matches(version):
     text = (ROOT / "pyproject.toml").read_text()
     assert f'requires-python = ">={version}"' in text
     assert f"python>={version}" in (ROOT / "environment.yml").read_text()
+    assert f"--python-version {version}" in (ROOT / "Makefile").read_text(), \
+        "the lock must be resolved for the oldest Python pyproject.toml allows"

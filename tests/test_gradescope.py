@@ -162,7 +162,9 @@ def test_the_zip_has_gradescope_layout_and_the_secret_but_no_notebook(bundle):
         assert not [n for n in names if n.endswith(".ipynb") or "__pycache__" in n]
         setup = z.read("setup.sh").decode()
         assert "apt-get install" in setup and "bubblewrap" in setup
-        assert "pip install /autograder/source" in setup
+        # the image gets the versions make test passed with: the lock, as constraints
+        assert "pip install -c /autograder/source/requirements.txt /autograder/source" in setup
+        assert z.read("requirements.txt") == (ROOT / "requirements.txt").read_bytes()
     assert stat.S_IMODE(bundle["zip"].stat().st_mode) == 0o600          # it holds the secret
 
 

@@ -40,14 +40,15 @@ MAX_DEPTH = 3
 SETUP_SH = """\
 #!/usr/bin/env bash
 # Gradescope runs this once, as root, when it builds the autograder image (Ubuntu).
-# It installs Python, bubblewrap (the sandbox of each grading kernel) and orientlab.
+# It installs Python, bubblewrap (the sandbox of each grading kernel) and orientlab with the
+# exact versions of the lock it was tested with (requirements.txt, taken as constraints).
 set -euo pipefail
 export DEBIAN_FRONTEND=noninteractive
 apt-get update
 apt-get install -y --no-install-recommends python3 python3-venv python3-pip bubblewrap
 python3 -m venv /autograder/venv
 /autograder/venv/bin/python -m pip install --upgrade pip
-/autograder/venv/bin/python -m pip install /autograder/source
+/autograder/venv/bin/python -m pip install -c /autograder/source/requirements.txt /autograder/source
 """
 
 RUN_AUTOGRADER = """\
@@ -79,7 +80,7 @@ def source_root() -> Path:
 
 
 def _source_files(root: Path):
-    for name in ("pyproject.toml", "README.md", "LICENSE"):
+    for name in ("pyproject.toml", "requirements.txt", "README.md", "LICENSE"):
         if (root / name).is_file():
             yield root / name, name
     for path in sorted((root / "orientlab").rglob("*")):
