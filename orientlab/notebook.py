@@ -62,6 +62,19 @@ def _figures_with_alt_text() -> None:
         "matplotlib.figure", "Figure", show)
 
 
+def _watch_answer_cells() -> None:
+    """Make check() say so when the last cell that defines an answer raised (it would otherwise
+    judge the value from before). Outside IPython, nothing to do."""
+    from IPython import get_ipython
+
+    from orientlab.checker import stale
+
+    shell = get_ipython()
+    if shell is not None:
+        stale.watch(shell, sorted({ex.variable for ex in ol.checker.REGISTRY.values()}))
+
+
 np.set_printoptions(precision=4, suppress=True)
 sp.init_printing(use_latex="mathjax")
 _figures_with_alt_text()
+_watch_answer_cells()

@@ -93,8 +93,12 @@ def _axis_angle_symmetric(R):
 
 
 def _axis_angle_naive(R):
+    """(R - R^T)^v, normalised, everywhere: noise near pi (arccos alone would also leave a
+    non-unit axis at small angles, a second mistake)."""
     phi = np.arccos(np.clip((np.trace(R) - 1) / 2, -1, 1))
-    return ol.vee(R - R.T) / (2 * np.sin(phi)), phi
+    w = ol.vee(R - R.T)
+    n = np.linalg.norm(w)
+    return (w / n if n > 0 else np.array([1.0, 0.0, 0.0])), phi
 
 
 def _axis_angle_atan2_naive(R):
@@ -105,9 +109,9 @@ def _axis_angle_atan2_naive(R):
 
 def _axis_angle_nan(R):
     phi = np.arccos(np.clip((np.trace(R) - 1) / 2, -1, 1))
-    s = np.sin(phi) if np.sin(phi) > 1e-14 else 0.0
+    w = ol.vee(R - R.T)
     with np.errstate(all="ignore"):
-        return ol.vee(R - R.T) / (2 * s), phi
+        return (w / np.linalg.norm(w) if np.sin(phi) > 1e-14 else w / 0.0), phi
 
 
 def _rodrigues_hand(axis, angle):

@@ -21,7 +21,12 @@ if bwrap() is None:     # `make test` says so; tests/test_sandbox.py is skipped 
 
 NOTEBOOKS = Path(__file__).resolve().parents[1] / "notebooks"
 ALL = sorted(p.stem for p in NOTEBOOKS.glob("*.ipynb"))
-CELL_TIMEOUT = 8
+#: Cell timeout of a run where no cell is meant to time out: only a safety net, so it is large
+#: (a busy machine makes a cell slower, never wrong; a run that works never waits for it).
+CELL_TIMEOUT = 60
+#: Cell timeout of a run with cells meant to time out (loopers): each costs this much, and every
+#: honest cell of the run must finish within it on a busy machine (an idle one needs about 2 s).
+LOOP_TIMEOUT = 20
 
 
 def source(name):
@@ -145,7 +150,7 @@ def graded(tmp_path_factory):
     out = base / "out"
     summary = grade.main(submissions=str(subs), db=str(out / "gb.sqlite"), csv=str(out / "grades.csv"),
                          feedback=str(out / "feedback"), gradescope=str(out / "results.json"), jobs=2,
-                         cell_timeout=CELL_TIMEOUT, timeout=120, memory=2048,
+                         cell_timeout=LOOP_TIMEOUT, timeout=120, memory=2048,
                          secret=str(base / "course.secret"))
     conn = sqlite3.connect(out / "gb.sqlite")
     yield {"subs": subs, "out": out, "conn": conn, "summary": summary, "marker": marker, "before": before}

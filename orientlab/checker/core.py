@@ -20,6 +20,7 @@ import warnings
 
 import numpy as np
 
+from . import stale
 from .exercises import REGISTRY, Exercise
 from .kinds import output_of, plain
 from .probes import CallTimeout, read_answer, time_limit
@@ -28,7 +29,8 @@ from .symbolic_judge import judge_tree
 
 _attempts: dict[str, int] = {}
 
-#: Results looser than the tolerance but within this are "right to low precision" (float32).
+#: Results looser than the tolerance but within this are "right to low precision" (float32);
+#: off only on hidden inputs and within this, an answer keeps its points and is flagged for review.
 _LOW_PRECISION = 1e-4
 
 
@@ -95,16 +97,16 @@ def _covered(ex, diag, outputs, probes, refs, wrong) -> set | None:
         repaired = _repaired(diag, outputs, probes)
         if repaired is None:
             return None
-        fixed = {i for i in bad if out.same(repaired[i], refs[i])}
+        fixed = {i for i in bad if out.same(repaired[i], refs[i], probes[i].tol)}
         return fixed if fixed == bad else None
     variants = _variant_outputs(diag, probes)
     if variants is None:
         return None
     variants = [v.reshape(r.shape) for v, r in zip(variants, refs, strict=True)]
-    if all(out.same(v, r) for v, r in zip(variants, refs, strict=True)):
+    if all(out.same(v, r, p.tol) for v, r, p in zip(variants, refs, probes, strict=True)):
         return None           # the variant is right on every input: it says nothing
-    if all(out.same(o, v) or np.allclose(o, v, atol=1e-9, equal_nan=True)
-           for o, v in zip(outputs, variants, strict=True)):
+    if all(out.same(o, v, p.tol) or np.allclose(o, v, atol=1e-9, equal_nan=True)
+           for o, v, p in zip(outputs, variants, probes, strict=True)):
         return bad
     return None
 
@@ -141,7 +143,7 @@ def _diagnose(ex, outputs, probes, refs, wrong):
         repaired = _repaired(first, outputs, probes)
         if repaired is None:
             continue
-        still = [not out.same(r, ref) for r, ref in zip(repaired, refs, strict=True)]
+        still = [not out.same(r, ref, p.tol) for r, ref, p in zip(repaired, refs, probes, strict=True)]
         if still == list(wrong):
             continue
         second = _single(ex, repaired, probes, refs, still)
@@ -199,8 +201,50 @@ def _error_result(ex, text, probe, attempt):
                   "exception", attempt=attempt)
 
 
-def judge_records(ex: Exercise, records: list, probes=None, attempt: int = 0) -> Result:
-    """Judge a function (or value) answer from the plain-data records the reader returned."""
+def dependencies(ex: Exercise) -> dict:
+    """The answers ``ex`` calls, as name -> [module, attribute] of their references (for
+    read_answer's ``depends``)."""
+    by_variable = {e.variable: e for e in REGISTRY.values()}
+    refs = {v: by_variable[v].reference for v in ex.depends_on if v in by_variable}
+    return {v: [f.__module__, f.__name__] for v, f in refs.items()}
+
+
+def _right_with_references(ex, out, records, probes, refs) -> bool:
+    """Whether the answer is right once the answers it calls are the references."""
+    if type(records) is not list or len(records) != len(probes):
+        return False
+    try:
+        outputs = [out.read(r.get("ok")) for r in records if type(r) is dict and "ok" in r]
+    except Exception:  # noqa: BLE001 - whatever came back
+        return False
+    return len(outputs) == len(probes) and all(
+        out.same(o, r, p.tol) for o, r, p in zip(outputs, refs, probes, strict=True))
+
+
+def _dependency_result(ex, attempt) -> Result:
+    deps = ", ".join(f"`{v}`" for v in ex.depends_on)
+    return result(ex, "incorrect", f"Your {deps} is not right yet; `{ex.variable}` uses it, and with a "
+                  f"correct {deps} it would be correct. Fix and check {deps} first.", "dependency",
+                  attempt=attempt)
+
+
+def _hidden_only(out, outputs, refs, probes, same) -> str | None:
+    """Why to review an answer right on every public input and off, by less than _LOW_PRECISION,
+    only on hidden ones (a threshold between two public inputs, say); None otherwise.  Such an
+    answer keeps its points: the public checks said correct, and a verdict is a promise."""
+    off = [(o, r, p) for o, r, p, s in zip(outputs, refs, probes, same, strict=True) if not s]
+    if not off or any("hidden" not in p.tags or not out.same(o, r, _LOW_PRECISION) for o, r, p in off):
+        return None
+    kinds = ", ".join(dict.fromkeys(p.kind or p.label for _, _, p in off))
+    worst = max(float(np.abs(o - r).max()) for o, r, _ in off)
+    return (f"right on every public input, off by up to {worst:.1e} on {len(off)} hidden input(s) "
+            f"({kinds}): the points stand")
+
+
+def judge_records(ex: Exercise, records: list, probes=None, attempt: int = 0,
+                  with_reference=None) -> Result:
+    """Judge a function (or value) answer from the plain-data records the reader returned
+    (``with_reference``: its records with the answers it calls replaced by the references)."""
     probes = ex.all_probes() if probes is None else probes
     out = output_of(ex)
     if type(records) is not list or len(records) != len(probes) or \
@@ -231,17 +275,24 @@ def judge_records(ex: Exercise, records: list, probes=None, attempt: int = 0) ->
     if ex.accept is not None:
         same = [bool(np.isfinite(o).all()) and bool(ex.accept(o)) for o in outputs]
     else:
-        same = [out.same(o, ref) for o, ref in zip(outputs, refs, strict=True)]
-    if all(same):
+        same = [out.same(o, ref, p.tol) for o, ref, p in zip(outputs, refs, probes, strict=True)]
+    review = _hidden_only(out, outputs, refs, probes, same)
+    if all(same) or review:
         notes = []
         if ex.notes_if_negated and any(np.abs(o - ref).max() > out.tol
                                        for o, ref in zip(outputs, refs, strict=True)):
             notes.append(ex.notes_if_negated)
         hidden = sum("hidden" in p.tags for p in probes)
+        off = sum(not s for s in same)
         text = "This is the matrix asked for." if ex.kind == "value" else (
+            f"Right on all {len(probes) - hidden} test inputs, including the edge cases, and slightly "
+            f"off on {off} of {hidden} hidden grading inputs: your points stand, and the instructor "
+            "will look at it." if off else
             f"Right on all {len(probes)} test inputs, including the edge cases"
             + (f" and {hidden} hidden grading inputs." if hidden else "."))
-        return result(ex, "correct", text, notes=notes)
+        return result(ex, "correct", text, notes=notes, review=review)
+    if with_reference is not None and _right_with_references(ex, out, with_reference, probes, refs):
+        return _dependency_result(ex, attempt)
     wrong = [not s for s in same]
     found = _diagnose(ex, outputs, probes, refs, wrong)
     if found is not None:
@@ -253,8 +304,8 @@ def judge_records(ex: Exercise, records: list, probes=None, attempt: int = 0) ->
                       "nan", attempt=attempt)
     if ex.accept is None and all(out.same(o, ref, _LOW_PRECISION)
                                  for o, ref in zip(outputs, refs, strict=True)):
-        return result(ex, "incorrect", "Nearly: the results are right to about 1e-6 but not to "
-                      f"{out.tol:g}. Is something computed in float32, or rounded? Use float64 "
+        return result(ex, "incorrect", f"Nearly: the results are right to about {_LOW_PRECISION:g} "
+                      f"but not to {out.tol:g}. Is something computed in float32, or rounded? Use float64 "
                       "(numpy's default) and keep every digit.", "low precision", attempt=attempt)
     bad = [p.label for s, p in zip(same, probes, strict=True) if not s]
     if ex.kind == "value":
@@ -275,6 +326,9 @@ def judge(ex: Exercise, item, *, probes=None, attempt: int = 0, secret: bytes | 
         if type(item) is not dict:
             return result(ex, "invalid", "The answer could not be read.")
         if item.get("missing"):
+            if item.get("cell_error"):
+                return result(ex, "invalid", f"`{ex.variable}` is not defined: {item['cell_error']}, "
+                              "so it never ran. Fix that cell.")
             return result(ex, "not-attempted", f"`{ex.variable}` is not defined in the notebook.")
         if item.get("not_attempted") or item.get("tree") == "not-attempted":
             return not_attempted(ex)
@@ -283,7 +337,7 @@ def judge(ex: Exercise, item, *, probes=None, attempt: int = 0, secret: bytes | 
         if ex.kind == "sympy" and "tree" in item:
             return judge_tree(ex, item["tree"], attempt, bool(item.get("from_list")), secret)
         if ex.kind in ("function", "value") and "records" in item:
-            return judge_records(ex, item["records"], probes, attempt)
+            return judge_records(ex, item["records"], probes, attempt, item.get("with_reference"))
         return result(ex, "invalid", "The answer could not be read.")
     except KeyboardInterrupt:
         raise
@@ -295,10 +349,15 @@ def judge(ex: Exercise, item, *, probes=None, attempt: int = 0, secret: bytes | 
 # --- the student's entry point --------------------------------------------------------
 
 def _read_and_judge(ex: Exercise, answer, attempt: int = 0) -> Result:
-    """Read ``answer`` here on the public inputs, then judge it: the notebook half of the path."""
+    """Read ``answer`` here on the public inputs, then judge it: the notebook half of the path.
+    An answer whose defining cell last raised is not judged (it is an older value)."""
+    why = stale.failed(ex.variable)
+    if why:
+        return result(ex, "invalid", f"`{ex.variable}` still holds an older value: the last run of the "
+                      f"cell that defines it failed ({why}). Fix that cell, run it, then this check.")
     probes = ex.all_probes()
     try:
-        item = read_answer(answer, ex.kind, [p.args for p in probes])
+        item = read_answer(answer, ex.kind, [p.args for p in probes], depends=dependencies(ex))
     except Exception as exc:  # noqa: BLE001 - e.g. no process could be forked
         item = {"invalid": f"the answer could not be read ({type(exc).__name__})"}
     return judge(ex, item, probes=probes, attempt=attempt)
@@ -325,7 +384,8 @@ def check(exercise_id: str, answer) -> Result:
     Notes
     -----
     The answer is read in a child process with a time limit (a function answer's calls get
-    2.4 s in all): whatever it does, the notebook's kernel goes on.  Output the answer prints
+    2 s each and 0.25 s per call in all, the same rule as at grading): whatever it does, the
+    notebook's kernel goes on.  Output the answer prints
     while it is checked is not shown.
 
     For CI only: with the environment variable ``ORIENTLAB_EXPECT`` set to a status

@@ -21,7 +21,9 @@ rpy        (3,)            the matrices Rz(y) Ry(p) Rx(r) (lock-safe)    1e-8 ra
 axis-angle (axis, angle)   unit axis; the matrices (v, phi) ~ (-v, -phi) 1e-8 rad
 ========== =============== ============================================= ===========
 
-Typed values (``"value"``) use 1e-6: eight digits typed by hand are right.  A 3-vector may come
+Typed values (``"value"``) use 1e-6: eight digits typed by hand are right.  Function results at
+inputs near a singularity of the map (probes tagged "near singular") use :data:`CONDITIONED`,
+1e-6: the most a correct double-precision method may lose there, with a margin.  A 3-vector may come
 as shape (3,), (3, 1) or (1, 3); an angle as a float or a one-element array; complex arrays with
 a zero imaginary part are read as real.
 """
@@ -40,6 +42,12 @@ from .coerce import AnswerError, to_float_array
 COMPUTED = 1e-8
 #: Tolerance of values a student types by hand.
 TYPED = 1e-6
+#: Tolerance of computed results at inputs near a singularity of the map the answer computes
+#: (pitch near +-90 degrees for roll-pitch-yaw, an angle near 0 or pi for the axis-angle of a
+#: matrix): a correct double-precision method loses up to about sqrt(eps) = 1.5e-8 there (the
+#: textbook arcsin / arccos formulas; SciPy's as_euler, which snaps to the lock within 1e-7,
+#: loses 2e-7). Probes tagged "near singular" (exercises.base.NEAR_SINGULAR) are judged with it.
+CONDITIONED = 1e-6
 
 
 @dataclass(frozen=True)
@@ -66,14 +74,36 @@ class Output:
         return type(self)(self.name, self.shape, self.what, tol)
 
 
+def _rotation_defect(m: np.ndarray) -> float:
+    """max |m^T m - 1| for a 3x3 matrix with det > 0, else inf (the test of is_rotation_matrix,
+    without its input checks: it runs for every output judged)."""
+    if np.linalg.det(m) <= 0:
+        return np.inf
+    return float(np.abs(m.T @ m - _EYE).max())
+
+
+def _geodesic(a: np.ndarray, b: np.ndarray) -> float:
+    """The angle of a^T b, by atan2 (accurate near 0 and near pi): angle_between's formula."""
+    d = a.T @ b
+    s = 0.5 * np.sqrt((d[2, 1] - d[1, 2]) ** 2 + (d[0, 2] - d[2, 0]) ** 2 + (d[1, 0] - d[0, 1]) ** 2)
+    return float(np.arctan2(s, 0.5 * (np.trace(d) - 1.0)))
+
+
+_EYE = np.eye(3)
+
+
 @dataclass(frozen=True)
 class MatrixOutput(Output):
     def same(self, a, b, tol=None):
+        """Rotations by the geodesic angle from the nearest rotation to ``a`` (U V^T), when ``a``
+        is orthonormal to within 2 tol; other matrices entry by entry (a matrix that is not
+        orthonormal, like the first-order I + phi v^, is not forgiven by the projection)."""
         tol = self.tol if tol is None else tol
         if not np.isfinite(a).all():
             return False
-        if ol.is_rotation_matrix(b) and ol.is_rotation_matrix(a, atol=max(10 * tol, 1e-7)):
-            return float(ol.angle_between(ol.project_to_so3(a), b)) <= tol
+        if _rotation_defect(b) <= 1e-6 and _rotation_defect(a) <= 2 * tol:
+            U, _, Vt = np.linalg.svd(a)
+            return _geodesic(U @ Vt, b) <= tol
         return super().same(a, b, tol)
 
 
@@ -89,8 +119,7 @@ class RpyOutput(Output):
         tol = self.tol if tol is None else tol
         if not np.isfinite(a).all() or np.abs(a).max() > 1e6:
             return False
-        A, B = ol.matrix_from_rpy(*a), ol.matrix_from_rpy(*b)
-        return float(ol.angle_between(A, B)) <= tol
+        return _geodesic(ol.matrix_from_rpy(*a), ol.matrix_from_rpy(*b)) <= tol
 
 
 @dataclass(frozen=True)
@@ -116,7 +145,7 @@ class AxisAngleOutput(Output):
                 or abs(a[3]) > 1e6:
             return False
         A = ol.matrix_from_axis_angle(a[:3], a[3])
-        return float(ol.angle_between(A, ol.matrix_from_axis_angle(b[:3], b[3]))) <= tol
+        return _geodesic(A, ol.matrix_from_axis_angle(b[:3], b[3])) <= tol
 
 
 def _flat(nested) -> list:

@@ -33,8 +33,17 @@ if __package__:  # inside orientlab; in a grading kernel the coerce source is lo
 
 #: Seconds one call of a student's function may take.
 CALL_TIME_LIMIT = 2.0
-#: Seconds all the calls of one answer (or reading one sympy answer) may take together.
+#: Seconds per call that all the calls of a function answer may take together: the budget grows
+#: with the number of inputs, so an answer in time for check() is in time for grading, which
+#: calls it on the hidden inputs too (one rule, the same verdict).
+SECONDS_PER_CALL = 0.25
+#: Seconds reading one value or sympy answer may take.
 ANSWER_TIME_LIMIT = 2.4
+
+
+def calls_budget(calls: int) -> float:
+    """Seconds all ``calls`` calls of one function answer may take together."""
+    return SECONDS_PER_CALL * max(1, calls)
 
 
 class CallTimeout(BaseException):
@@ -78,17 +87,55 @@ def exception_text(exc: BaseException) -> str:
 def _child(gen, write_fd):
     """In the forked child: write each value ``gen()`` yields as one JSON line, then exit."""
     code = 0
+    me = os.getpid()
     try:
+        try:
+            os.setpgid(0, 0)           # its own process group: the parent kills what it forks
+        except OSError:
+            pass
         sys.stdout = sys.stderr = io.StringIO()      # the kernel's streams belong to the parent
         sys.stdin = io.StringIO()
         with os.fdopen(write_fd, "w", buffering=1) as out:
             for value in gen():
+                if os.getpid() != me:  # an answer that forked: only the child itself reports
+                    os._exit(0)
                 out.write(json.dumps(value, allow_nan=True) + "\n")
                 out.flush()
     except BaseException:  # noqa: BLE001 - whatever happens, the child must not return
         code = 3
     finally:
         os._exit(code)
+
+
+def _reap(pid: int, kill: bool, deadline: float):
+    """The exit status of the child ``pid`` (killed first if ``kill``, or once ``deadline``
+    passes), or None if it could not be waited for."""
+    while True:
+        if kill:
+            for send in (os.killpg, os.kill):
+                try:
+                    send(pid, signal.SIGKILL)
+                except OSError:
+                    pass
+        try:
+            done, status = os.waitpid(pid, 0 if kill else os.WNOHANG)
+        except ChildProcessError:
+            return None
+        if done:
+            return status
+        kill = time.monotonic() >= deadline
+        time.sleep(0.01)
+
+
+def _drain(fd) -> list:
+    """What is left to read in a pipe, without waiting."""
+    out = []
+    while select.select([fd], [], [], 0)[0]:
+        data = os.read(fd, 1 << 16)
+        if not data:
+            break
+        out.append(data)
+    return out
 
 
 def _run_here(gen, seconds):
@@ -112,6 +159,19 @@ def run_isolated(gen, seconds: float) -> tuple[list, str]:
     """
     if not hasattr(os, "fork"):
         return _run_here(gen, seconds)
+    main = threading.current_thread() is threading.main_thread()
+    saved = {}
+    if main:        # an answer's SIGCHLD = SIG_IGN would reap the child before waitpid; a SIGINT
+        for sig, handler in ((signal.SIGCHLD, signal.SIG_DFL), (signal.SIGINT, signal.SIG_IGN)):
+            saved[sig] = signal.signal(sig, handler)   # it sends its parent must not stop the check
+    try:
+        return _fork_and_collect(gen, seconds)
+    finally:
+        for sig, handler in saved.items():
+            signal.signal(sig, handler)
+
+
+def _fork_and_collect(gen, seconds):
     read_fd, write_fd = os.pipe()
     try:
         pid = os.fork()
@@ -124,15 +184,24 @@ def run_isolated(gen, seconds: float) -> tuple[list, str]:
         _child(gen, write_fd)
     os.close(write_fd)
     deadline = time.monotonic() + seconds
-    chunks, end = [], None
+    chunks, end, status = [], None, None
     try:
         while True:
             left = deadline - time.monotonic()
             if left <= 0:
                 end = "timeout"
                 break
-            ready, _, _ = select.select([read_fd], [], [], left)
+            ready, _, _ = select.select([read_fd], [], [], min(left, 0.05))
             if not ready:
+                # the child may have ended while a process it forked holds the pipe open
+                try:
+                    done, st = os.waitpid(pid, os.WNOHANG)
+                except ChildProcessError:
+                    done, st = pid, None
+                if done:
+                    status = st
+                    chunks.extend(_drain(read_fd))
+                    break
                 continue
             data = os.read(read_fd, 1 << 16)
             if not data:
@@ -143,12 +212,14 @@ def run_isolated(gen, seconds: float) -> tuple[list, str]:
                 break
     finally:
         os.close(read_fd)
-        if end is not None:
-            try:
-                os.kill(pid, signal.SIGKILL)
-            except ProcessLookupError:
-                pass
-        _, status = os.waitpid(pid, 0)
+        if status is None:
+            status = _reap(pid, kill=end is not None, deadline=deadline)
+        try:
+            os.killpg(pid, signal.SIGKILL)          # whatever the answer forked and left behind
+        except OSError:
+            pass
+    if end is None and status is None:
+        end = "died"                      # the child could not be waited for
     if end is None:
         end = "done" if os.WIFEXITED(status) and os.WEXITSTATUS(status) == 0 else "died"
     values = []
@@ -194,17 +265,18 @@ def _call_records(func, probe_args, seconds):
             yield {"invalid": f"could not read the result ({type(exc).__name__})"}
 
 
-def run_probes(func, probe_args, seconds=CALL_TIME_LIMIT, total=ANSWER_TIME_LIMIT) -> list:
+def run_probes(func, probe_args, seconds=CALL_TIME_LIMIT, total=None) -> list:
     """Call ``func`` on each argument tuple in an isolated child; one plain-data record per call.
 
     Records: ``{"ok": nested floats}``, ``{"not_attempted": True}`` (the function
     returned ``...``), ``{"error": "ExcType: message"}`` or ``{"invalid": message}``
     (the result could not be read as numbers).  Arguments are fresh float arrays, so a
     function that modifies its inputs changes nothing else.  After a timeout (one call past
-    ``seconds``, or all calls past ``total``) the remaining calls are skipped; a child that
-    died is reported on the call it died in.
+    ``seconds``, or all calls past ``total``, by default :func:`calls_budget`) the remaining
+    calls are skipped; a child that died is reported on the call it died in.
     """
     probe_args = list(probe_args)
+    total = calls_budget(len(probe_args)) if total is None else total
     records, end = run_isolated(lambda: _call_records(func, probe_args, seconds),
                                 max(float(total), float(seconds)) + 0.3)
     records = [r for r in records if type(r) is dict][:len(probe_args)]
@@ -219,6 +291,29 @@ def run_probes(func, probe_args, seconds=CALL_TIME_LIMIT, total=ANSWER_TIME_LIMI
         while len(records) < len(probe_args):
             records.append({"error": "skipped after a timeout"})
     return records
+
+
+def _with_references(func, depends) -> bool:
+    """In this (child) process, point the names ``func`` calls (``depends``: name -> [module,
+    attribute]) at the reference implementations; False if ``func`` has no such globals."""
+    import importlib
+
+    names = getattr(func, "__globals__", None)
+    if type(names) is not dict or not all(name in names for name in depends):
+        return False
+    for name, (module, attribute) in depends.items():
+        names[name] = getattr(importlib.import_module(module), attribute)
+    return True
+
+
+def _records_with_references(func, probe_args, seconds, total, depends) -> list | None:
+    """The records of ``func`` with the functions it depends on replaced by the references, or
+    None (no such globals, or it did not finish)."""
+    def gen():
+        if _with_references(func, depends):
+            yield from _call_records(func, probe_args, seconds)
+    records, end = run_isolated(gen, max(float(total), float(seconds)) + 0.3)
+    return records if end == "done" and len(records) == len(probe_args) else None
 
 
 def _read_value(value, kind):
@@ -237,11 +332,15 @@ def _read_guarded(value, kind):
         yield {"invalid": f"could not read the answer ({type(exc).__name__})"}
 
 
-def read_answer(value, kind: str, probe_args, seconds=CALL_TIME_LIMIT, total=ANSWER_TIME_LIMIT) -> dict:
+def read_answer(value, kind: str, probe_args, seconds=CALL_TIME_LIMIT, total=None, depends=None) -> dict:
     """One answer as plain data: the same in ``check()`` and in the grader's kernel.
 
     ``{"not_attempted": True}``, ``{"invalid": why}``, ``{"tree": ..., "from_list": bool}`` for a
-    sympy answer, or ``{"records": [...]}`` for a value or a function answer.
+    sympy answer, or ``{"records": [...]}`` for a value or a function answer.  ``total``: the
+    seconds for all calls (default :func:`calls_budget`) or for reading a value
+    (default :data:`ANSWER_TIME_LIMIT`).  ``depends`` (name -> [module, attribute]): the other
+    answers a function answer calls; its records with them replaced by the references are added
+    as ``"with_reference"``, so a mistake is blamed on the function at fault.
     """
     if value is Ellipsis:
         return {"not_attempted": True}
@@ -256,7 +355,14 @@ def read_answer(value, kind: str, probe_args, seconds=CALL_TIME_LIMIT, total=ANS
             except BaseException:  # noqa: BLE001
                 name = "object"
             return {"invalid": f"a {str(name)[:40]} cannot be called"}
-        return {"records": run_probes(value, probe_args, seconds, total)}
+        data = {"records": run_probes(value, probe_args, seconds, total)}
+        if depends:
+            budget = calls_budget(len(probe_args)) if total is None else total
+            fixed = _records_with_references(value, list(probe_args), seconds, budget, depends)
+            if fixed is not None:
+                data["with_reference"] = fixed
+        return data
+    total = ANSWER_TIME_LIMIT if total is None else total
     got, end = run_isolated(lambda: _read_guarded(value, kind), total)
     if got and type(got[0]) is dict:
         return got[0]

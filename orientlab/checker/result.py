@@ -36,6 +36,9 @@ class Result:
         The key of the misconception recognised (e.g. ``"transpose"``), if any.
     notes : tuple of str
         Extra remarks that do not change the verdict (e.g. on the double cover).
+    review : str or None
+        Why a person should look at this answer although the verdict stands (grading only: right
+        on every public input, off by a little on a hidden one).
 
     ``bool(result)`` is True only when the answer is correct.
     """
@@ -47,6 +50,7 @@ class Result:
     message: str
     diagnosis: str | None = None
     notes: tuple = field(default_factory=tuple)
+    review: str | None = None
 
     def __post_init__(self):
         if self.status not in STATUSES:
@@ -87,6 +91,7 @@ class Result:
             "message": self.message,
             "diagnosis": self.diagnosis,
             "notes": list(self.notes),
+            "review": self.review,
         }
 
 
@@ -102,7 +107,7 @@ def hint_for(ex, attempt: int, diag=None) -> str:
     return "Hint: " + ex.hints[min(attempt - 2, len(ex.hints) - 1)]
 
 
-def result(ex, status, message, diagnosis=None, notes=(), attempt=0, diag=None) -> Result:
+def result(ex, status, message, diagnosis=None, notes=(), attempt=0, diag=None, review=None) -> Result:
     """A Result for exercise ``ex``: full points when correct, the hint appended when incorrect."""
     score = float(ex.points) if status == "correct" else 0.0
     notes = tuple(notes)
@@ -110,4 +115,4 @@ def result(ex, status, message, diagnosis=None, notes=(), attempt=0, diag=None) 
         hint = hint_for(ex, attempt, diag)
         if hint:
             notes = notes + (hint,)
-    return Result(ex.id, status, score, float(ex.points), message, diagnosis, notes)
+    return Result(ex.id, status, score, float(ex.points), message, diagnosis, notes, review)

@@ -6,9 +6,10 @@ quaternions near the identity and near 180 degrees; the grader adds as many more
 the course secret).  Agreement everywhere is then proved with sympy (``simplify`` of the
 difference, or a reduction modulo q0² + q1² + q2² + q3² = 1), in a child process with a time
 limit of :data:`PROOF_SECONDS`.  An answer that agrees at every point but that sympy cannot
-prove equal in time is accepted with a note; the non-smooth functions (sign, Abs, Piecewise,
-...) that could make a wrong matrix agree at finitely many points are refused when the answer
-is read (:data:`orientlab.checker.coerce.NON_SMOOTH`).
+prove equal in time is accepted with a note; one whose difference sympy proves is not zero
+(a nonzero number, or nonzero by its assumptions) is incorrect, however close the numbers.
+The non-smooth functions (sign, Abs, Piecewise, ...) that could make a wrong matrix agree at
+finitely many points are refused when the answer is read (:data:`orientlab.checker.coerce.NON_SMOOTH`).
 """
 
 from __future__ import annotations
@@ -42,12 +43,13 @@ def _symbols(ex):
 
 
 def _angles(rng, n):
-    """n angles: a third uniform in [-π, π], a third small (1e-3 .. 0.6), a third beyond ±π."""
+    """n angles: a third uniform in [-π, π], a third small (1e-8 .. 0.6), a third beyond ±π
+    (π .. 100, log-uniform), so an answer wrong only for small or only for large angles shows."""
     k = n // 3
     sign = rng.choice([-1.0, 1.0], n)
     uniform = rng.uniform(-math.pi, math.pi, n - 2 * k)
-    small = 10.0 ** rng.uniform(-3, math.log10(0.6), k)
-    beyond = rng.uniform(math.pi, 4 * math.pi, k)
+    small = 10.0 ** rng.uniform(-8, math.log10(0.6), k)
+    beyond = 10.0 ** rng.uniform(math.log10(math.pi), 2, k)
     return rng.permutation(np.r_[uniform, sign[:k] * small, sign[k:2 * k] * beyond])
 
 
@@ -123,37 +125,47 @@ def _close(a, b) -> bool:
         (np.abs(a - b) <= SAMPLE_TOL * np.maximum(1.0, np.abs(b))).all())
 
 
+def _nonzero(e) -> bool:
+    """Whether sympy proves the (simplified) expression ``e`` is not zero: a nonzero number, or
+    nonzero by sympy's assumptions. Not being simplified to 0 is no proof."""
+    return bool(e.is_zero is False or (e.is_number and e.evalf() != 0))
+
+
 def _proof(ex, M, ref, order):
-    """Yield True if sympy proves M == ref (run in a child under a time limit)."""
+    """Yield True if sympy proves M == ref, [row, column] of an entry it proves differs, or
+    nothing (no verdict); run in a child under a time limit."""
     import sympy as sp
 
     diff = M - ref
-    if ex.unit_quaternion:
-        norm = sum(s**2 for s in order) - 1
-        for e in diff:
+    proved = True
+    for i, e in enumerate(diff):
+        if ex.unit_quaternion:
             e = sp.expand(e)
-            if e == 0:
-                continue
-            _, rem = sp.reduced(e, [norm], *order)
-            if sp.expand(rem) != 0:
-                yield False
+            if e != 0:
+                e = sp.expand(sp.reduced(e, [sum(s**2 for s in order) - 1], *order)[1])
+        else:
+            odd = (sp.exp, sp.re, sp.im, sp.sec, sp.csc, sp.cot, sp.conjugate, sp.sinh, sp.cosh)
+            if e.has(sp.I, *odd):
+                e = sp.expand_complex(e.rewrite(sp.cos))
+            e = sp.simplify(sp.expand_trig(e))
+        if e != 0:
+            if _nonzero(e):
+                yield [i // 3, i % 3]
                 return
+            proved = False
+    if proved:
         yield True
-        return
-    odd = (sp.exp, sp.re, sp.im, sp.sec, sp.csc, sp.cot, sp.conjugate, sp.sinh, sp.cosh)
-    for e in diff:
-        if e.has(sp.I, *odd):
-            e = sp.expand_complex(e.rewrite(sp.cos))
-        if sp.simplify(sp.expand_trig(e)) != 0:
-            yield False
-            return
-    yield True
 
 
-def prove(ex, M, ref, order) -> bool | None:
-    """True (proved equal), False (sympy says they differ) or None (no verdict in time)."""
+def prove(ex, M, ref, order) -> bool | tuple | None:
+    """True (proved equal), (row, column) of an entry proved different, or None (no verdict:
+    not proved either way, or not in time)."""
     got, _ = run_isolated(lambda: _proof(ex, M, ref, order), PROOF_SECONDS)
-    return got[0] if got and type(got[0]) is bool else None
+    if got and got[0] is True:
+        return True
+    if got and type(got[0]) is list and len(got[0]) == 2:
+        return tuple(int(x) for x in got[0])
+    return None
 
 
 def judge_tree(ex, tree, attempt=0, from_list=False, secret=None):
@@ -185,15 +197,17 @@ def judge_tree(ex, tree, attempt=0, from_list=False, secret=None):
     vals = _evaluate(M, order, points)
     if _close(vals, ref_vals):
         proved = prove(ex, M, ex.reference(), order)
-        if proved is False:
-            # equal at every point yet provably different: only possible for a form sympy
-            # misjudges; the numbers decide, with a note
-            proved = None
+        if type(proved) is tuple:          # a disproof is final, however close the numbers
+            r, c = proved
+            return result(ex, "incorrect", f"Not yet: entry ({r + 1}, {c + 1}) is provably not the "
+                          f"reference's, although the two agree to {SAMPLE_TOL:g} at {len(points)} "
+                          "points: a tiny constant or term is added somewhere.", "unknown",
+                          attempt=attempt)
         extra = " (using q0² + q1² + q2² + q3² = 1)" if ex.unit_quaternion and proved else ""
         notes = () if proved else (
-            f"Equal to the reference at {len(points)} points spread over all angles; sympy could "
-            f"not prove the difference 0 within {PROOF_SECONDS:g} s, so the form is unusual but "
-            "the values agree.",)
+            f"Equal to the reference at {len(points)} points spread over all angles, not proved: "
+            f"sympy could not prove the difference 0 (or not within {PROOF_SECONDS:g} s), so the "
+            "form is unusual but the values agree.",)
         return result(ex, "correct", f"Your matrix equals the reference{extra}.", notes=notes)
     for i, diag in enumerate(ex.diagnoses):
         if _close(vals, known[i]):

@@ -85,6 +85,8 @@ def grade_notebook(student: str, notebook: str, path: str | None, sha256: str | 
                             for ex in exercises]}
     reason = "; ".join(dict.fromkeys(report.reasons))
     results = judge_payload(exercises, report.payload, reason, options.secret)
+    flags += [f"{r['exercise_id']} {r['review']}" for r in results if r.get("review")]
+    review = REVIEW + ", ".join(flags) if flags else ""
     status = "graded" if not report.reasons else "partial"
     reason = "; ".join(filter(None, [reason, review]))   # a flagged score stands; a person looks
     return {**base, "status": status, "reason": printable(reason, 2000), "results": results,

@@ -35,8 +35,11 @@ from traitlets import default
 
 from ..checker import coerce as _coerce
 from ..checker import probes as _probes
+from ..checker import stale
+from ..checker.core import dependencies
 from ..checker.exercises import REGISTRY, Exercise
 from .cgroup import KernelGroup
+from .exports import printable
 from .sandbox import MAX_PROCESSES, sandbox_argv
 
 #: Largest file a kernel may write (bytes): a submission cannot fill the disk with one file.
@@ -55,7 +58,7 @@ def extract(user_ns, item, nonce):
         data = {"missing": True}
     else:
         data = read_answer(user_ns[item["variable"]], item["kind"], item.get("probes", []),
-                           item["seconds"], item["total"])
+                           item["seconds"], item["total"], item.get("depends"))
     builtins.print(nonce + json.dumps(data, allow_nan=True) + nonce)
 '''
 
@@ -81,6 +84,8 @@ def extraction_spec(exercises: list[Exercise], call_seconds: float,
                 "total": _probes.ANSWER_TIME_LIMIT}
         if ex.kind == "function":
             item["probes"] = [[_probe_json(a) for a in p.args] for p in ex.all_probes(secret)]
+            item["total"] = _probes.calls_budget(len(item["probes"]))     # check()'s rule
+            item["depends"] = dependencies(ex)
         spec.append(item)
     return spec
 
@@ -127,13 +132,18 @@ class _GraderKernelManager(AsyncKernelManager):
 
 
 class _QuietClient(NotebookClient):
-    """A NotebookClient that keeps no output of student cells (printing megabytes is harmless)."""
+    """A NotebookClient that keeps no output of student cells (printing megabytes is harmless),
+    only, in ``cell_errors``, what each cell raised (``"SyntaxError: ..."``, short)."""
 
     keep_output = False
     _kept = 0
 
     def output(self, outs, msg, display_id, cell_index):
         if not self.keep_output:
+            content = msg.get("content", {})
+            if msg.get("header", {}).get("msg_type") == "error":
+                self.__dict__.setdefault("cell_errors", {})[cell_index] = printable(
+                    f"{str(content.get('ename', 'Error'))[:60]}: {str(content.get('evalue', ''))[:150]}", 220)
             return None
         content = msg.get("content", {})
         size = len(content.get("text", "")) + len(json.dumps(content.get("data", {})))
@@ -177,6 +187,7 @@ class _Session:
     failed_cell: int | None = None            # a student cell that timed out or killed the kernel
     failed_item: str | None = None            # an exercise whose reading-back hung or crashed
     reason: str | None = None
+    errors: dict = field(default_factory=dict)  # cell index -> "ExcType: message" it raised
 
 
 def _kernel_manager(workdir: Path, sandboxed: bool, memory_mb: int) -> _GraderKernelManager:
@@ -233,6 +244,7 @@ def _run_session(client, nb, cells, pending, out, launch, cell_timeout, deadline
                     out.failed_cell, out.reason = index, f"kernel died in cell {index}"
                     return out
                 nb.cells[index].outputs = []
+            out.errors = dict(client.__dict__.get("cell_errors", {}))
             client.keep_output = True
             loader = nbformat.v4.new_code_cell(loader_code())
             if not _execute_extra(client, nb, loader, 60):
@@ -345,7 +357,7 @@ def copy_folder(src: Path, dst: Path, skip: set[str]) -> list[str]:
 
 
 def run_notebook(nb, folder: Path, exercises: list[Exercise], *, cell_timeout: float, timeout: float,
-                 memory_mb: int, call_seconds: float = 2.0, secret: bytes | None = None,
+                 memory_mb: int, call_seconds: float = _probes.CALL_TIME_LIMIT, secret: bytes | None = None,
                  sandboxed: bool = False, notebook_name: str = "") -> RunReport:
     """Execute a submitted notebook (already read) in a scratch copy of its student's folder and
     read back its answers.
@@ -365,6 +377,7 @@ def run_notebook(nb, folder: Path, exercises: list[Exercise], *, cell_timeout: f
             c.outputs, c.execution_count = [], None
     pending = extraction_spec(exercises, call_seconds, secret)
     payload: dict = {}
+    cell_errors: dict[int, str] = {}
     failures: dict[int, int] = {}
     scratch = Path(tempfile.mkdtemp(prefix="orientlab-grade-"))
     try:
@@ -380,6 +393,7 @@ def run_notebook(nb, folder: Path, exercises: list[Exercise], *, cell_timeout: f
             s = _session(nb, cells, pending, workdir, cell_timeout=cell_timeout,
                          deadline=deadline, memory_mb=memory_mb, sandboxed=sandboxed)
             payload.update(s.got)
+            cell_errors.update(s.errors)
             if s.reason:
                 report.reasons.append(s.reason)
             if s.failed_item is not None:
@@ -398,11 +412,24 @@ def run_notebook(nb, folder: Path, exercises: list[Exercise], *, cell_timeout: f
             elif not s.got:
                 break       # the kernel could not start, or died reading answers back
             pending = [p for p in pending if p["id"] not in payload]
+        _name_failed_cells(nb, payload, exercises, cell_errors)
         report.payload = payload
     finally:
         shutil.rmtree(scratch, ignore_errors=True)
     report.seconds = time.monotonic() - start
     return report
+
+
+def _name_failed_cells(nb, payload: dict, exercises, cell_errors: dict) -> None:
+    """For an answer left undefined, the cell that defines it and what it raised (in its item)."""
+    for ex in exercises:
+        item = payload.get(ex.id)
+        if type(item) is not dict or not item.get("missing"):
+            continue
+        defining = [i for i in cell_errors if i < len(nb.cells) and stale.defines(nb.cells[i].source,
+                                                                                   ex.variable)]
+        if defining:
+            item["cell_error"] = f"cell {defining[-1]} raised {cell_errors[defining[-1]]}"
 
 
 def notebook_exercises(notebook: str) -> list[Exercise]:

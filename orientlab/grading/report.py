@@ -52,8 +52,9 @@ OTHER = {
     "timeout": "did not finish in time",
     "died": "crashed the check",
     "nan": "returned NaN or inf",
-    "low precision": "right only to about 1e-6 (float32 or rounding)",
+    "low precision": "right only to about 1e-4 (float32 or rounding)",
     "unfinished dependency": "calls a function that is not finished",
+    "dependency": "right, but calls a wrong answer of another exercise (counted there)",
 }
 
 

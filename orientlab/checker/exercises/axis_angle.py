@@ -7,61 +7,94 @@ import numpy as np
 import orientlab as ol
 
 from .base import (
+    AWAY,
+    DECADES,
+    NEAR_SINGULAR,
     Diagnosis,
     Exercise,
     Probe,
     axes,
     degrees_input,
     degrees_output,
-    draw_angle,
     draw_axis,
-    draw_rotation,
+    jittered,
     nan_at,
+    public_rng,
     rotations,
     tagged,
     wrong_at,
 )
 
 
+def _redraw_angle(angle_of):
+    """A fresh (axis, angle) of the class: a random axis of random length, ``angle_of(rng)``."""
+    return lambda rng: (draw_axis(rng), angle_of(rng))
+
+
 def axis_angle_probes(name):
-    """Inputs (axis, angle) for the functions that take an axis and an angle."""
+    """Inputs (axis, angle) for the functions that take an axis and an angle: ordinary ones, and
+    angles at every decade from 0 and from pi, where a first-order shortcut or a wrong branch
+    shows."""
     ax = axes(name, (1.0, 2.5, 0.4, 1.0, 3.0, 1.0, 1.0, 0.7))
-    return [Probe("an axis (not unit length) and an angle", (ax[1], 0.9), tagged("non-unit")),
-            Probe("a unit axis and an angle", (ax[0], 2.1)),
-            Probe("a unit axis and a small angle", (ax[3], 0.05)),
-            Probe("a unit axis and an angle of 1e-8", (ax[6], 1e-8), tagged("small")),
-            Probe("a short axis and a negative angle", (ax[2], -1.3), tagged("non-unit", "negative")),
-            Probe("angle pi", (ax[4], np.pi), tagged("pi", "non-unit")),
-            Probe("angle 0", (ax[5], 0.0), tagged("identity")),
-            Probe("the z axis and 90 degrees", (np.array([0.0, 0.0, 1.0]), np.pi / 2), tagged("exact")),
-            Probe("an angle beyond pi (4 rad)", (ax[7], 4.0), tagged("beyond pi", "non-unit")),
-            Probe("an angle beyond -2 pi (-7.5 rad)", (ax[0], -7.5), tagged("beyond pi", "negative"))]
+    rng = public_rng(name + "-decades")
+    probes = [
+        Probe("an axis (not unit length) and an angle", (ax[1], 0.9), tagged("non-unit")),
+        Probe("a unit axis and an angle", (ax[0], 2.1)),
+        Probe("a short axis and a negative angle", (ax[2], -1.3), tagged("non-unit", "negative")),
+        Probe("angle pi", (ax[4], np.pi), tagged("pi", "non-unit"),
+              lambda r: (draw_axis(r), float(r.choice([-1, 1]) * np.pi)), "angle +-pi"),
+        Probe("angle 0", (ax[5], 0.0), tagged("identity")),
+        Probe("the z axis and 90 degrees", (np.array([0.0, 0.0, 1.0]), np.pi / 2), tagged("exact")),
+        Probe("an angle beyond pi (4 rad)", (ax[7], 4.0), tagged("beyond pi", "non-unit"),
+              _redraw_angle(lambda r: float(r.choice([-1, 1]) * r.uniform(np.pi + 0.1, 3 * np.pi))),
+              "an angle beyond +-pi"),
+        Probe("an angle beyond -2 pi (-7.5 rad)", (ax[0], -7.5), tagged("beyond pi", "negative"))]
+    for i, d in enumerate(DECADES):
+        sign = 1.0 if i % 2 == 0 else -1.0
+        probes.append(Probe(f"a small angle, {sign * d:.0e}", (draw_axis(rng), sign * d), tagged("small"),
+                            _redraw_angle(lambda r, d=d: float(r.choice([-1, 1]) * jittered(r, d))),
+                            f"an angle of about {d:.0e}"))
+        probes.append(Probe(f"angle pi - {d:.0e}", (draw_axis(rng), sign * (np.pi - d)), tagged("pi"),
+                            _redraw_angle(lambda r, d=d: float(r.choice([-1, 1]) * (np.pi - jittered(r, d)))),
+                            f"an angle about {d:.0e} from +-pi"))
+    return probes
 
 
 def draw_axis_angle(rng):
-    return (draw_axis(rng), draw_angle(rng))
+    """A random axis and an angle at least AWAY from 0 and from +-pi (nearer is their classes)."""
+    return (draw_axis(rng), float(rng.choice([-1, 1]) * rng.uniform(AWAY, np.pi - AWAY)))
+
+
+def _matrix_redraw(angle_of):
+    return lambda rng: (ol.matrix_from_axis_angle(draw_axis(rng), angle_of(rng)),)
 
 
 def _probes_axis_angle_of():
+    """Random rotations, the identity, angle pi (exactly, and about a random axis), and angles at
+    every decade from 0 and from pi, where the arccos formula and the division by sin(phi) lose
+    precision (judged to the tolerance those inputs allow)."""
     probes = [Probe("a random rotation", (R,)) for R in rotations("axis-angle-of", 4)]
     ax = axes("axis-angle-of-pi", (1.0, 1.0, 1.0))
+    rng = public_rng("axis-angle-of-decades")
     probes += [Probe("the identity", (np.eye(3),), tagged("identity", "exact")),
-               Probe("angle pi", (ol.matrix_from_axis_angle(ax[0], np.pi),), tagged("pi")),
+               Probe("angle pi", (ol.matrix_from_axis_angle(ax[0], np.pi),), tagged("pi", NEAR_SINGULAR),
+                     _matrix_redraw(lambda r: np.pi), "angle pi"),
                Probe("angle pi about x, exactly", (np.diag([1.0, -1.0, -1.0]),), tagged("pi", "exact")),
-               Probe("angle pi - 1e-9", (ol.matrix_from_axis_angle(ax[1], np.pi - 1e-9),), tagged("pi")),
-               Probe("angle pi - 1e-5", (ol.matrix_from_axis_angle(ax[2], np.pi - 1e-5),), tagged("pi")),
-               Probe("a small angle", (ol.matrix_from_axis_angle(ax[1], 1e-3),), tagged("small")),
-               Probe("an angle of 1e-9", (ol.matrix_from_axis_angle(ax[2], 1e-9),), tagged("small")),
                Probe("a rotation about z", (ol.rot_z(2.0),))]
+    for d in DECADES:
+        probes.append(Probe(f"an angle of {d:.0e}", (ol.matrix_from_axis_angle(draw_axis(rng), d),),
+                            tagged("small", NEAR_SINGULAR), _matrix_redraw(lambda r, d=d: jittered(r, d)),
+                            f"an angle of about {d:.0e}"))
+        probes.append(Probe(f"angle pi - {d:.0e}", (ol.matrix_from_axis_angle(draw_axis(rng), np.pi - d),),
+                            tagged("pi", NEAR_SINGULAR),
+                            _matrix_redraw(lambda r, d=d: np.pi - jittered(r, d)),
+                            f"an angle about {d:.0e} from pi"))
     return probes
 
 
 def _draw_axis_angle_of(rng):
-    u = rng.random()
-    if u < 0.5:
-        return (draw_rotation(rng),)
-    angle = np.pi - 10.0 ** rng.uniform(-12, -2) if u < 0.75 else 10.0 ** rng.uniform(-10, -2)
-    return (ol.matrix_from_axis_angle(draw_axis(rng), angle),)
+    """A random rotation by an angle at least AWAY from 0 and from pi (nearer is their classes)."""
+    return (ol.matrix_from_axis_angle(draw_axis(rng), rng.uniform(AWAY, np.pi - AWAY)),)
 
 
 def _rodrigues_raw_axis(axis, angle):

@@ -20,6 +20,14 @@ A :class:`Diagnosis` recognises a misconception in one of three ways:
 
 Probes carry ``tags`` ("exact lock", "near lock", "pi", "identity", "non-unit") that tests and
 diagnoses read instead of matching label text.
+
+**Probe classes.**  A public probe with a ``redraw`` is one instance of a class of inputs (a random
+rotation, pitch within 1e-k of the lock, an angle 1e-k from pi, ...); ``redraw(rng)`` is a fresh,
+jittered input of the same class.  The grader's hidden inputs are such redraws from the course
+secret, and keep the class's tags, so a method right on the public inputs is right on the hidden
+ones, and a mistake is named at grading by the same tags as in the notebook.  The tolerance is the
+class's too (:attr:`Probe.tol`): inputs tagged :data:`NEAR_SINGULAR` are judged to
+:data:`orientlab.checker.kinds.CONDITIONED`.
 """
 
 from __future__ import annotations
@@ -34,17 +42,38 @@ import numpy as np
 
 import orientlab as ol
 
+from ..kinds import CONDITIONED
+
 #: How many hidden inputs the grader adds to each function exercise.
 HIDDEN_PROBES = 6
+#: The tag of inputs near a singularity of the map the answer computes (judged to CONDITIONED).
+NEAR_SINGULAR = "near singular"
+#: Half-width, in decades, of the jitter of a hidden input's distance from a singular input.
+JITTER_DECADES = 0.25
 
 
 @dataclass(frozen=True)
 class Probe:
-    """One input a function answer is called on, with a label a student may read."""
+    """One input a function answer is called on, with a label a student may read.
+
+    ``redraw(rng)`` gives a fresh input of the same class (see the module docstring) and ``kind``
+    names the class in words for a hidden input's label (the label by default)."""
 
     label: str
     args: tuple
     tags: frozenset = frozenset()
+    redraw: Callable | None = None
+    kind: str = ""
+
+    @property
+    def tol(self) -> float | None:
+        """This input's tolerance, or None for the output's own."""
+        return CONDITIONED if NEAR_SINGULAR in self.tags else None
+
+    def hidden(self, rng) -> Probe:
+        """A hidden grading input of this probe's class, with its tags."""
+        return Probe(f"a hidden grading input ({self.kind or self.label})", tuple(self.redraw(rng)),
+                     self.tags | {"hidden"}, kind=self.kind)
 
 
 @dataclass(frozen=True)
@@ -93,13 +122,21 @@ class Exercise:
                 "expects": self.expects}
 
     def all_probes(self, secret: bytes | None = None) -> list[Probe]:
-        """The public probes, plus hidden ones drawn from ``secret`` when grading."""
+        """The public probes, plus, when grading, hidden ones drawn from ``secret``: fresh inputs
+        of the public probes' classes (each class at most once while there are classes left)."""
         probes = list(self.probes()) if self.probes else []
-        if secret and self.draw is not None:
-            rng = secret_rng(secret, self.id)
-            probes += [Probe("a hidden grading input", tuple(self.draw(rng)), frozenset({"hidden"}))
-                       for _ in range(HIDDEN_PROBES)]
-        return probes
+        if not secret:
+            return probes
+        classes = [p for p in probes if p.redraw is not None]
+        if self.draw is not None:
+            classes.append(Probe("a random input", (), redraw=self.draw, kind="a random input"))
+        if not classes:
+            return probes
+        rng = secret_rng(secret, self.id)
+        order = []
+        while len(order) < HIDDEN_PROBES:
+            order += list(rng.permutation(len(classes)))
+        return probes + [classes[i].hidden(rng) for i in order[:HIDDEN_PROBES]]
 
 
 def secret_rng(secret: bytes, name: str) -> np.random.Generator:
@@ -134,11 +171,12 @@ def draw_rotation(rng):
     return ol.random_rotations(rng=rng)
 
 
-def draw_angle(rng):
-    """An angle anywhere in [-3 pi, 3 pi], often small."""
-    if rng.random() < 0.3:
-        return float(rng.choice([-1, 1]) * 10.0 ** rng.uniform(-8, -1))
-    return float(rng.uniform(-3 * np.pi, 3 * np.pi))
+def draw_rotation_where(rng, ok):
+    """A random rotation R with ok(R) (rejection sampling)."""
+    while True:
+        R = ol.random_rotations(rng=rng)
+        if ok(R):
+            return R
 
 
 def draw_axis(rng):
@@ -148,6 +186,19 @@ def draw_axis(rng):
 
 def tagged(*tags) -> frozenset:
     return frozenset(tags)
+
+
+def jittered(rng, distance: float) -> float:
+    """``distance`` (from a singular input) moved by up to JITTER_DECADES decades either way."""
+    return float(distance * 10.0 ** rng.uniform(-JITTER_DECADES, JITTER_DECADES))
+
+
+#: Distances from a singular input that the public probes cover: every half decade 10^-0.5 ..
+#: 1e-12, where standard methods lose precision, switch branch or take a shortcut.
+DECADES = tuple(10.0 ** (-k / 2) for k in range(1, 25))
+#: Random inputs keep this far (rad) from a singular input: nearer ones are the classes above
+#: (10^-0.5 jittered by JITTER_DECADES is 0.56), so a random input never needs their tags.
+AWAY = 0.6
 
 
 # --- predicates on outputs shared by several exercises (Diagnosis.test) --------------------------

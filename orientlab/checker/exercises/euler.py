@@ -9,12 +9,17 @@ import numpy as np
 import orientlab as ol
 
 from .base import (
+    AWAY,
+    DECADES,
+    NEAR_SINGULAR,
     Diagnosis,
     Exercise,
     Probe,
     degrees_output,
-    draw_rotation,
+    draw_rotation_where,
+    jittered,
     nan_at,
+    public_rng,
     reversed_order,
     rotations,
     tagged,
@@ -40,21 +45,46 @@ def exact_lock(sign: int, delta: float, exact_trig: tuple | None = None) -> np.n
     return np.array([[0.0, -s, -c], [0.0, c, -s], [1.0, 0.0, 0.0]])
 
 
+def _near_lock(sign: int, distance: float, roll: float, yaw: float) -> np.ndarray:
+    return ol.matrix_from_rpy(roll, sign * (np.pi / 2 - distance), yaw)
+
+
+def _redraw_near_lock(distance):
+    """A fresh rotation ``distance`` (jittered) from gimbal lock, either sign, any roll and yaw."""
+    def redraw(rng):
+        return (_near_lock(rng.choice([-1, 1]), jittered(rng, distance), *rng.uniform(-np.pi, np.pi, 2)),)
+    return redraw
+
+
+def _redraw_exact_lock(rng):
+    return (exact_lock(rng.choice([-1, 1]), rng.uniform(-np.pi, np.pi)),)
+
+
 def _probes_rpy():
+    """Random rotations; gimbal lock exactly (as float math and as a hand-written frame gives it);
+    and pitch at every decade 10^-0.5 .. 1e-12 from +-90 degrees, where the textbook formulas lose
+    precision and a snapping method switches to its lock branch."""
     lock = tagged("exact lock")
-    near = tagged("near lock")
+    near = tagged("near lock", NEAR_SINGULAR)
+    rng = public_rng("rpy-near-lock")
     probes = [Probe("a random rotation", (R,)) for R in rotations("rpy", 5)]
     probes += [
         Probe("the identity", (np.eye(3),), tagged("identity")),
-        Probe("pitch = +90 degrees exactly (gimbal lock)", (exact_lock(+1, 0.8),), lock),
-        Probe("pitch = -90 degrees exactly (gimbal lock)", (exact_lock(-1, -1.9),), lock),
+        Probe("pitch = +90 degrees exactly (gimbal lock)", (exact_lock(+1, 0.8),), lock,
+              _redraw_exact_lock, "gimbal lock exactly"),
+        Probe("pitch = -90 degrees exactly (gimbal lock)", (exact_lock(-1, -1.9),), lock,
+              _redraw_exact_lock, "gimbal lock exactly"),
         Probe("a hand-written frame at pitch = +90 degrees", (exact_lock(+1, 0.0, (1.0, 0.0)),), lock),
         Probe("a hand-written frame at pitch = -90 degrees", (exact_lock(-1, 0.0, (0.0, 1.0)),), lock),
         Probe("pitch = +90 degrees as float math gives it", (ol.matrix_from_rpy(0.3, np.pi / 2, -0.5),),
               lock),
-        Probe("pitch 1e-3 from +90 degrees", (ol.matrix_from_rpy(0.4, np.pi / 2 - 1e-3, 1.1),), near),
-        Probe("pitch 1e-6 from -90 degrees", (ol.matrix_from_rpy(-1.2, -np.pi / 2 + 1e-6, 0.7),), near),
-        Probe("pitch 1e-10 from +90 degrees", (ol.matrix_from_rpy(2.0, np.pi / 2 - 1e-10, -0.3),), near),
+    ]
+    for i, d in enumerate(DECADES):
+        sign = 1 if i % 2 == 0 else -1
+        probes.append(Probe(f"pitch {d:.0e} from {sign * 90:+d} degrees",
+                            (_near_lock(sign, d, *rng.uniform(-np.pi, np.pi, 2)),), near,
+                            _redraw_near_lock(d), f"pitch about {d:.0e} from +-90 degrees"))
+    probes += [
         Probe("yaw near 180 degrees", (ol.matrix_from_rpy(0.1, 0.2, np.pi - 1e-3),)),
         Probe("roll = 180 degrees exactly", (np.diag([1.0, -1.0, -1.0]),), tagged("pi", "exact")),
     ]
@@ -62,11 +92,9 @@ def _probes_rpy():
 
 
 def _draw_rpy(rng):
-    """A random rotation, or one within 1e-10 .. 1e-2 of gimbal lock."""
-    if rng.random() < 0.5:
-        return (draw_rotation(rng),)
-    pitch = rng.choice([-1, 1]) * (np.pi / 2 - 10.0 ** rng.uniform(-10, -2))
-    return (ol.matrix_from_rpy(rng.uniform(-np.pi, np.pi), pitch, rng.uniform(-np.pi, np.pi)),)
+    """A random rotation with pitch at least AWAY from +-90 degrees (nearer is the near-lock
+    classes, redrawn from their public probes)."""
+    return (draw_rotation_where(rng, lambda R: np.sqrt(1 - min(1.0, R[2, 0] ** 2)) > np.sin(AWAY)),)
 
 
 def _rpy(R):
@@ -158,8 +186,8 @@ EXERCISES = [
                       hint="At pitch = +90 degrees, R = [[0, sin(r - y), cos(r - y)], "
                            "[0, cos(r - y), -sin(r - y)], [-1, 0, 0]]."),
             Diagnosis("snaps near lock",
-                      "Right at gimbal lock and away from it, wrong close to it (pitch 1e-3 .. 1e-10 "
-                      "from ±90 degrees): your function treats a rotation near the lock as locked, "
+                      "Right at gimbal lock and away from it, wrong close to it (pitch near, not at, "
+                      "±90 degrees): your function treats a rotation near the lock as locked, "
                       "and the matrix of the angles you return is not R. Only take the lock branch "
                       "when cos(pitch) is exactly 0 (or use atan2 throughout).",
                       test=wrong_at("near lock"), where=tagged("near lock"),

@@ -34,14 +34,20 @@ def _probes_quat_multiply():
         Probe("i times j", (np.array([0.0, 1, 0, 0]), np.array([0.0, 0, 1, 0])), tagged("exact")),
         Probe("a quaternion times the identity", (qs[0], np.array([1.0, 0, 0, 0])), tagged("identity")),
         Probe("two quaternions that are not of unit length",
-              (qs[6] * rng.uniform(1.5, 3), qs[7] * rng.uniform(0.2, 0.7)), tagged("non-unit")),
+              (qs[6] * rng.uniform(1.5, 3), qs[7] * rng.uniform(0.2, 0.7)), tagged("non-unit"),
+              _draw_non_unit_pair, "two quaternions not of unit length"),
         Probe("a non-unit quaternion times itself", (2.0 * qs[2], 2.0 * qs[2]), tagged("non-unit")),
     ]
     return probes
 
 
 def _draw_pair(rng):
-    return tuple(rng.standard_normal(4) * rng.choice([1.0, rng.uniform(0.1, 5)]) for _ in range(2))
+    """Two random unit quaternions (non-unit ones are the class of their public probe)."""
+    return tuple(ol.quat_normalize(rng.standard_normal(4)) for _ in range(2))
+
+
+def _draw_non_unit_pair(rng):
+    return tuple(ol.quat_normalize(rng.standard_normal(4)) * rng.uniform(0.1, 5) for _ in range(2))
 
 
 def _probes_quat_rotate():

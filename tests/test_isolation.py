@@ -1,0 +1,79 @@
+"""What an answer does to the process that checks it costs nothing: forks, SIGCHLD, SIGINT.
+
+Each answer below is a correct compose that also does something hostile to its reader; the check
+must still say "correct", in time, and leave no process behind.
+"""
+
+import os
+import signal
+import subprocess
+import time
+
+import pytest
+
+from orientlab.checker.core import quiet_check
+
+PIDS = f"/tmp/orientlab-test-isolation-{os.getpid()}"
+
+
+def _forks_and_lingers(R_ab, R_bc):
+    pid = os.fork()
+    if pid == 0:                      # a grandchild that holds the pipe for 30 s
+        time.sleep(30)
+        os._exit(0)
+    with open(PIDS, "a") as f:
+        f.write(f"{pid}\n")
+    return R_ab @ R_bc
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    with open(f"/proc/{pid}/stat") as f:
+        return f.read().split(")")[-1].split()[0] != "Z"
+
+
+def _forks_and_returns_twice(R_ab, R_bc):
+    os.fork()                         # both processes go on and would both report
+    return R_ab @ R_bc
+
+
+def _interrupts_its_parent(R_ab, R_bc):
+    os.kill(os.getppid(), signal.SIGINT)
+    return R_ab @ R_bc
+
+
+def _children() -> set[str]:
+    out = subprocess.run(["pgrep", "-P", str(os.getpid())], capture_output=True, text=True).stdout
+    return set(out.split())
+
+
+@pytest.mark.parametrize("answer", [_forks_and_lingers, _forks_and_returns_twice, _interrupts_its_parent])
+def test_a_hostile_but_correct_answer_is_judged_correct_in_time(answer):
+    before = _children()
+    start = time.monotonic()
+    r = quiet_check("composition.compose", answer)
+    assert r.status == "correct", r.message
+    assert time.monotonic() - start < 10          # not the grandchild's 30 s
+    for _ in range(50):
+        if _children() <= before:
+            break
+        time.sleep(0.1)
+    assert _children() <= before, "a process of the answer outlived its check"
+    if os.path.exists(PIDS):
+        with open(PIDS) as f:
+            pids = [int(p) for p in f.read().split()]
+        os.unlink(PIDS)
+        assert pids and not [p for p in pids if _alive(p)], "the answer's grandchild is still running"
+
+
+def test_sigchld_ignored_by_an_earlier_cell_does_not_break_later_checks():
+    previous = signal.signal(signal.SIGCHLD, signal.SIG_IGN)
+    try:
+        assert quiet_check("composition.compose", lambda a, b: a @ b).status == "correct"
+        assert quiet_check("composition.compose", lambda a, b: b @ a).diagnosis == "reversed order"
+        assert signal.getsignal(signal.SIGCHLD) == signal.SIG_IGN      # restored as it was
+    finally:
+        signal.signal(signal.SIGCHLD, previous)
