@@ -23,11 +23,13 @@ all: test
 # `make test` passed with (one row per Python where versions differ). Every install path takes
 # it as constraints: here, the Gradescope bundle's setup.sh, environment.yml. uv installs it
 # (several times faster than pip on a new venv); plain pip when uv cannot be installed.
+# INSTALLER=pip skips uv.
 LOCK := requirements.txt
 UV   := $(BIN)/uv
+INSTALLER ?= uv
 $(STAMP): pyproject.toml $(LOCK)
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
-	@if $(PIP) install -c $(LOCK) uv; then \
+	@if [ "$(INSTALLER)" = uv ] && $(PIP) install -c $(LOCK) uv; then \
 	  echo "$(UV) pip install -c $(LOCK) -e '.[dev]'"; \
 	  $(UV) pip install --python $(BIN)/python -q -c $(LOCK) -e '.[dev]'; \
 	else \
@@ -69,6 +71,9 @@ lint: $(STAMP)
 unit: $(STAMP)
 	@command -v bwrap >/dev/null || echo "NOTE: bubblewrap is missing: tests/test_sandbox.py is SKIPPED and the \
 	grading tests run without the sandbox; install it with: sudo apt-get update && sudo apt-get install -y bubblewrap"
+	@command -v meson >/dev/null && command -v ninja >/dev/null || echo "NOTE: meson or ninja is missing: \
+	tests/test_old_bubblewrap.py (grading under Gradescope's bubblewrap 0.6.1) is SKIPPED; install them with: \
+	sudo apt-get update && sudo apt-get install -y meson ninja-build libcap-dev pkg-config"
 	$(TEST_ENV) $(BIN)/python -m pytest --doctest-modules orientlab tests --ignore=tests/test_browser.py
 
 # Every source notebook runs with every check correct; the release runs with every check

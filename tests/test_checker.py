@@ -337,6 +337,10 @@ def test_hint_follows_the_named_mistake():
     gram = next(d for d in ex.diagnoses if d.key == "gram-schmidt")
     assert second.diagnosis == "gram-schmidt"
     assert f"Hint: {gram.hint}" in second.notes
+    third = ol.check(ex.id, _gram_schmidt)                        # a stronger one: more than before
+    stronger = next(n for n in third.notes if n.startswith("Hint: "))
+    assert stronger.startswith(f"Hint: {gram.hint}") and len(stronger) > len(f"Hint: {gram.hint}")
+    assert all(h in stronger for h in ex.hints if h != gram.hint)
 
 
 @pytest.mark.parametrize("exercise_id", list(REGISTRY))

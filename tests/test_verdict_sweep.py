@@ -345,3 +345,30 @@ def test_orientlab_grade_blames_quat_mult_like_the_notebook(tmp_path, sandboxed)
     assert got["quaternion.multiply"]["diagnosis"] == "reversed order"
     assert got["quaternion.rotate"]["diagnosis"] == "dependency", got["quaternion.rotate"]["message"]
     assert "`quat_mult` is not right yet" in got["quaternion.rotate"]["message"]
+
+
+@pytest.mark.parametrize("code", [
+    "rpy_from_R = ol.rpy_from_matrix",
+    "from orientlab import rpy_from_matrix as rpy\ndef rpy_from_R(R):\n    return rpy(R)",
+    "rpy_from_R = getattr(ol, 'rpy_from' + '_matrix')",
+    "import importlib\nrpy_from_R = importlib.import_module('orientlab.euler').rpy_from_matrix",
+    "import sys\nrpy_from_R = lambda R: sys.modules['orientlab'].euler_from_matrix(R, 'ZYX')[::-1]",
+])
+def test_delegation_to_orientlab_is_flagged_for_review_wherever_it_hides(tmp_path, code):
+    """Through a real grading kernel: the points stand (the answer is right) and the result
+    carries the reason to review, whatever the spelling of the call; check() says so too."""
+    from test_grading import CELL_TIMEOUT, replace_answer, source
+
+    from orientlab.checker.core import judge_payload
+    from orientlab.grading.kernel import notebook_exercises, run_notebook
+
+    name = "04-euler-angles"
+    exercises = [e for e in notebook_exercises(name) if e.id == "euler.rpy_from_matrix"]
+    report = run_notebook(replace_answer(source(name), "rpy_from_R", code), tmp_path, exercises,
+                          cell_timeout=CELL_TIMEOUT, timeout=180, memory_mb=2048, notebook_name=name,
+                          secret=b"secret")
+    r = judge_payload(exercises, report.payload, "", b"secret")[0]
+    assert r["status"] == "correct" and r["review"] and "calls orientlab's own euler." in r["review"], r
+    env = {"ol": ol}
+    exec(code, env)                                                       # noqa: S102
+    assert "orientlab's own" in " ".join(quiet_check("euler.rpy_from_matrix", env["rpy_from_R"]).notes)

@@ -15,6 +15,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import os
 import warnings
 
@@ -316,6 +317,19 @@ def judge_records(ex: Exercise, records: list, probes=None, attempt: int = 0,
                   f"right for {len(probes) - len(bad)}.", "unknown", attempt=attempt)
 
 
+def _delegated(res: Result, calls) -> Result:
+    """``res`` with a note (and a reason to review) when the answer called orientlab's own
+    implementation while it was checked."""
+    if type(calls) is not list or not calls:
+        return res
+    names = ", ".join(f"`{str(c).removeprefix('orientlab.')}`" for c in calls[:5])
+    note = (f"Your function calls orientlab's own {names}: the exercise is to write it yourself "
+            "(graded work that calls it is shown to the instructor).")
+    why = f"calls orientlab's own {', '.join(str(c).removeprefix('orientlab.') for c in calls[:5])}"
+    return dataclasses.replace(res, notes=(*res.notes, note),
+                               review=", ".join(filter(None, [res.review, why])))
+
+
 def judge(ex: Exercise, item, *, probes=None, attempt: int = 0, secret: bytes | None = None) -> Result:
     """The verdict on one answer read as plain data (by ``read_answer``, here or in a kernel).
 
@@ -337,7 +351,8 @@ def judge(ex: Exercise, item, *, probes=None, attempt: int = 0, secret: bytes | 
         if ex.kind == "sympy" and "tree" in item:
             return judge_tree(ex, item["tree"], attempt, bool(item.get("from_list")), secret)
         if ex.kind in ("function", "value") and "records" in item:
-            return judge_records(ex, item["records"], probes, attempt, item.get("with_reference"))
+            res = judge_records(ex, item["records"], probes, attempt, item.get("with_reference"))
+            return _delegated(res, item.get("orientlab_calls"))
         return result(ex, "invalid", "The answer could not be read.")
     except KeyboardInterrupt:
         raise

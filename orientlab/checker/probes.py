@@ -265,7 +265,42 @@ def _call_records(func, probe_args, seconds):
             yield {"invalid": f"could not read the result ({type(exc).__name__})"}
 
 
-def run_probes(func, probe_args, seconds=CALL_TIME_LIMIT, total=None) -> list:
+#: Modules of orientlab's implementation: an answer that calls into them (other than through
+#: HELPERS) hands in orientlab's work as its own, which the grader flags for review.
+IMPLEMENTATION = ("orientlab.so3", "orientlab.euler", "orientlab.axis_angle", "orientlab.quaternion",
+                  "orientlab.symbolic", "orientlab._kernels", "orientlab._arrays")
+#: orientlab functions an answer may use: tools, not answers of an exercise.
+HELPERS = frozenset({"hat", "vee", "is_rotation_matrix", "angle_between", "random_rotations",
+                     "quat_conjugate", "quat_norm", "quat_normalize"})
+
+
+def _profiler(found: set):
+    """A sys.setprofile function adding to ``found`` each orientlab implementation function
+    entered from outside orientlab's implementation."""
+    def profile(frame, event, arg):
+        if event != "call":
+            return
+        module = frame.f_globals.get("__name__", "")
+        if module in IMPLEMENTATION and frame.f_code.co_name not in HELPERS:
+            back = frame.f_back
+            if back is None or back.f_globals.get("__name__", "") not in IMPLEMENTATION:
+                found.add(f"{module}.{frame.f_code.co_name}")
+    return profile
+
+
+def _watched_records(func, probe_args, seconds):
+    """_call_records, then ``{"orientlab_calls": [...]}``: what of orientlab's implementation the
+    answer called (recorded with sys.setprofile, in the reading child)."""
+    found: set = set()
+    sys.setprofile(_profiler(found))
+    try:
+        yield from _call_records(func, probe_args, seconds)
+    finally:
+        sys.setprofile(None)
+    yield {"orientlab_calls": sorted(found)}
+
+
+def run_probes(func, probe_args, seconds=CALL_TIME_LIMIT, total=None, calls=None) -> list:
     """Call ``func`` on each argument tuple in an isolated child; one plain-data record per call.
 
     Records: ``{"ok": nested floats}``, ``{"not_attempted": True}`` (the function
@@ -273,13 +308,18 @@ def run_probes(func, probe_args, seconds=CALL_TIME_LIMIT, total=None) -> list:
     (the result could not be read as numbers).  Arguments are fresh float arrays, so a
     function that modifies its inputs changes nothing else.  After a timeout (one call past
     ``seconds``, or all calls past ``total``, by default :func:`calls_budget`) the remaining
-    calls are skipped; a child that died is reported on the call it died in.
+    calls are skipped; a child that died is reported on the call it died in.  ``calls``, a
+    list, receives the orientlab implementation functions the answer called.
     """
     probe_args = list(probe_args)
     total = calls_budget(len(probe_args)) if total is None else total
-    records, end = run_isolated(lambda: _call_records(func, probe_args, seconds),
-                                max(float(total), float(seconds)) + 0.3)
-    records = [r for r in records if type(r) is dict][:len(probe_args)]
+    values, end = run_isolated(lambda: _watched_records(func, probe_args, seconds),
+                               max(float(total), float(seconds)) + 0.3)
+    values = [r for r in values if type(r) is dict]
+    if calls is not None:
+        calls.extend(str(c)[:80] for r in values if type(r.get("orientlab_calls")) is list
+                     for c in r["orientlab_calls"][:20])
+    records = [r for r in values if "orientlab_calls" not in r][:len(probe_args)]
     if len(records) < len(probe_args):
         if end == "timeout" or (records and str(records[-1].get("error", "")).startswith("timeout")):
             first = {"error": f"timeout: all calls together took longer than {total:g} s"}
@@ -355,7 +395,10 @@ def read_answer(value, kind: str, probe_args, seconds=CALL_TIME_LIMIT, total=Non
             except BaseException:  # noqa: BLE001
                 name = "object"
             return {"invalid": f"a {str(name)[:40]} cannot be called"}
-        data = {"records": run_probes(value, probe_args, seconds, total)}
+        calls: list = []
+        data = {"records": run_probes(value, probe_args, seconds, total, calls)}
+        if calls:
+            data["orientlab_calls"] = calls
         if depends:
             budget = calls_budget(len(probe_args)) if total is None else total
             fixed = _records_with_references(value, list(probe_args), seconds, budget, depends)

@@ -96,12 +96,16 @@ class Result:
 
 
 def hint_for(ex, attempt: int, diag=None) -> str:
-    """The hint shown from the second wrong attempt on: the diagnosed mistake's own hint, else
+    """The hint shown from the second wrong attempt on, stronger from the third: for a diagnosed
+    mistake its own hint, then that hint with the exercise's hints that differ from it; otherwise
     the exercise's hints in turn."""
     if attempt < 2:
         return ""
     if diag is not None and diag.hint:
-        return "Hint: " + diag.hint
+        if attempt == 2:
+            return "Hint: " + diag.hint
+        more = [h for h in ex.hints if h != diag.hint]
+        return "Hint: " + " ".join([diag.hint, *(f"And: {h}" for h in more)])
     if not ex.hints:
         return ""
     return "Hint: " + ex.hints[min(attempt - 2, len(ex.hints) - 1)]

@@ -27,7 +27,7 @@ from . import gradebook
 from .exports import REVIEW, export_csv, export_feedback, export_gradescope, printable
 from .kernel import notebook_exercises, read_regular, run_notebook
 from .options import GradeOptions, GradingError, RunOptions
-from .sandbox import INSTALL_HINT, bwrap, sandbox_problem
+from .sandbox import INSTALL_HINT, bwrap, missing_options, sandbox_problem
 from .secret import SecretError, load_or_create
 from .tamper import scan
 
@@ -179,6 +179,8 @@ def _sandbox_check(sandbox: bool) -> None:
     if problem:
         raise GradingError(f"bubblewrap cannot create a sandbox here ({printable(problem, 200)}); "
                            "pass --no-sandbox to grade without one")
+    for lost in missing_options():
+        print(f"orientlab grade: this bubblewrap is older than the sandbox prefers: {lost}", file=sys.stderr)
 
 
 def main(*, submissions, options: GradeOptions | None = None, progress_stream=None, **given) -> dict:

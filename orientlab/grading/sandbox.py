@@ -25,7 +25,9 @@ the limit (README, threat model).
 
 from __future__ import annotations
 
+import functools
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -49,18 +51,69 @@ class SandboxUnavailable(RuntimeError):
     """bubblewrap is missing or cannot create namespaces here."""
 
 
+#: Options of newer bubblewraps used where the installed one has them, with what is lost
+#: without them (Ubuntu 22.04, Gradescope's image, ships 0.6.1, which has neither).
+OPTIONAL = {
+    "--size": "no size limit on the private /tmp and working folder (bubblewrap 0.7.0 adds "
+              "--size; the memory limit of the kernel's control group still counts their pages)",
+    "--disable-userns": "the kernel may create nested user namespaces, in which it is still uid "
+                        "65534 with no capability over anything outside (bubblewrap 0.8.0 adds "
+                        "--disable-userns)",
+}
+
+
 def bwrap() -> str | None:
+    """The bubblewrap to use: ``$ORIENTLAB_BWRAP`` if set (e.g. an older build to test against),
+    else ``bwrap`` on the PATH; None if there is none."""
+    chosen = os.environ.get("ORIENTLAB_BWRAP")
+    if chosen:
+        return chosen if os.path.isfile(chosen) and os.access(chosen, os.X_OK) else None
     return shutil.which("bwrap")
 
 
+@functools.lru_cache(maxsize=8)
+def options(exe: str) -> frozenset:
+    """The :data:`OPTIONAL` options that this bubblewrap has (read from its ``--help``)."""
+    try:
+        out = subprocess.run([exe, "--help"], capture_output=True, text=True, timeout=20)
+    except (OSError, subprocess.SubprocessError):
+        return frozenset()
+    text = out.stdout + out.stderr
+    return frozenset(o for o in OPTIONAL if re.search(rf"^\s*{re.escape(o)}\b", text, re.M))
+
+
+def missing_options(exe: str | None = None) -> list[str]:
+    """What this bubblewrap's sandbox lacks (one sentence per missing optional option)."""
+    exe = exe or bwrap()
+    return [] if exe is None else [why for o, why in OPTIONAL.items() if o not in options(exe)]
+
+
+def _isolation(exe: str) -> list[str]:
+    """The namespace and privilege options of every sandbox (and of the probe)."""
+    args = [exe, "--unshare-all", "--unshare-user", "--uid", str(NOBODY), "--gid", str(NOBODY)]
+    if "--disable-userns" in options(exe):
+        args.append("--disable-userns")
+    return [*args, "--cap-drop", "ALL", "--die-with-parent", "--new-session", "--clearenv"]
+
+
+def _tmpfs(exe: str, path: str) -> list[str]:
+    size = ["--size", str(TMPFS_BYTES)] if "--size" in options(exe) else []
+    return [*size, "--tmpfs", path]
+
+
 def sandbox_problem() -> str | None:
-    """Why bubblewrap cannot make a sandbox on this machine (not installed, namespaces refused),
-    or None when it can: one trial run of an empty sandbox."""
+    """Why bubblewrap cannot make a sandbox on this machine (not installed, namespaces refused,
+    an option it does not take), or None when it can: one trial run of a sandbox with every
+    option a kernel's sandbox gets."""
     exe = bwrap()
     if exe is None:
         return f"bubblewrap (bwrap) is not installed; install it with: {INSTALL_HINT}"
-    probe = subprocess.run([exe, "--unshare-all", "--ro-bind", "/", "/", "true"], capture_output=True,
-                           text=True)
+    argv = [*_isolation(exe), *_system_binds(), "--proc", "/proc", "--dev", "/dev",
+            *_tmpfs(exe, "/tmp"), *_tmpfs(exe, WORKDIR), "--chdir", WORKDIR, "--", "/bin/sh", "-c", "true"]
+    try:
+        probe = subprocess.run(argv, capture_output=True, text=True, timeout=60)
+    except (OSError, subprocess.SubprocessError) as exc:
+        return f"{exe} could not be run ({exc})"
     return None if probe.returncode == 0 else (probe.stderr.strip() or f"exit {probe.returncode}")
 
 
@@ -115,15 +168,12 @@ def sandbox_argv(kernel_argv: list[str], *, scratch: Path, sockets: Path, memory
     exe = bwrap()
     if exe is None:
         raise SandboxUnavailable(f"bubblewrap (bwrap) is not installed; install it with: {INSTALL_HINT}")
-    args = [exe, "--unshare-all", "--unshare-user", "--uid", str(NOBODY), "--gid", str(NOBODY),
-            "--disable-userns", "--cap-drop", "ALL", "--die-with-parent", "--new-session", "--clearenv"]
+    args = _isolation(exe)
     for key, value in kernel_env(memory_mb, file_bytes).items():
         args += ["--setenv", key, value]
     args += _system_binds()
     # the private tmpfs first: a Python or a venv under /tmp (a fresh clone there) is bound on top
-    args += ["--proc", "/proc", "--dev", "/dev",
-             "--size", str(TMPFS_BYTES), "--tmpfs", "/tmp",
-             "--size", str(TMPFS_BYTES), "--tmpfs", WORKDIR]
+    args += ["--proc", "/proc", "--dev", "/dev", *_tmpfs(exe, "/tmp"), *_tmpfs(exe, WORKDIR)]
     for root in _python_roots():
         args += ["--ro-bind", root, root]
     args += ["--ro-bind", str(scratch), SOURCE,

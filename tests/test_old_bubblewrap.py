@@ -1,0 +1,81 @@
+"""Grading with bubblewrap 0.6.1, the version on Gradescope's Ubuntu 22.04 image.
+
+It has no ``--size`` (0.7.0) and no ``--disable-userns`` (0.8.0). The sandbox must use neither
+there, the probe must try exactly what a kernel's sandbox gets (so it can never pass while every
+kernel then fails to start), and a perfect submission must get every point. Built from
+tests/vendor/ with meson and ninja; skipped, saying how to install them, where they are missing.
+"""
+
+import shutil
+import subprocess
+import tarfile
+from pathlib import Path
+
+import nbformat
+import pytest
+from test_grading import CELL_TIMEOUT, source
+
+from orientlab.checker import REGISTRY
+from orientlab.grading import grade, sandbox
+from orientlab.grading.kernel import notebook_exercises, run_notebook
+
+VENDOR = Path(__file__).resolve().parent / "vendor" / "bubblewrap-0.6.1.tar.gz"
+BUILD_TOOLS = "sudo apt-get update && sudo apt-get install -y meson ninja-build libcap-dev pkg-config"
+
+pytestmark = pytest.mark.skipif(sandbox.bwrap() is None or not shutil.which("meson")
+                                or not shutil.which("ninja"),
+                                reason=f"needs bubblewrap, meson and ninja: {BUILD_TOOLS}")
+
+
+@pytest.fixture(scope="module")
+def old_bwrap(tmp_path_factory):
+    top = tmp_path_factory.mktemp("bwrap-0.6.1")
+    with tarfile.open(VENDOR) as tar:
+        tar.extractall(top, filter="data")
+    src = top / "bubblewrap-0.6.1"
+    setup = subprocess.run(["meson", "setup", "_build", "-Dman=disabled", "-Dselinux=disabled",
+                            "-Dbash_completion=disabled", "-Dzsh_completion=disabled"],
+                           cwd=src, capture_output=True, text=True)
+    if setup.returncode != 0:
+        pytest.skip(f"bubblewrap 0.6.1 does not configure here ({setup.stdout[-300:]}): {BUILD_TOOLS}")
+    subprocess.run(["ninja", "-C", "_build"], cwd=src, check=True, capture_output=True)
+    exe = src / "_build" / "bwrap"
+    assert "0.6.1" in subprocess.run([exe, "--version"], capture_output=True, text=True).stdout
+    return str(exe)
+
+
+def test_the_old_bubblewrap_lacks_the_new_options_and_the_sandbox_knows(old_bwrap, monkeypatch):
+    refused = subprocess.run([old_bwrap, "--size", "1000", "--tmpfs", "/tmp", "--ro-bind", "/", "/",
+                              "true"], capture_output=True, text=True)
+    assert refused.returncode != 0                        # what made every kernel fail to start
+    monkeypatch.setenv("ORIENTLAB_BWRAP", old_bwrap)
+    assert sandbox.bwrap() == old_bwrap
+    assert sandbox.options(old_bwrap) == frozenset()
+    assert sandbox.options(shutil.which("bwrap") or old_bwrap) <= set(sandbox.OPTIONAL)
+    assert sandbox.sandbox_problem() is None
+    argv = sandbox.sandbox_argv(["python", "-m", "ipykernel_launcher", "-f", "k.json"],
+                                scratch=Path("/tmp"), sockets=Path("/tmp"), memory_mb=512)
+    assert "--size" not in argv and "--disable-userns" not in argv
+    assert len(sandbox.missing_options()) == 2
+
+
+def test_a_perfect_submission_gets_every_point_under_the_old_bubblewrap(old_bwrap, monkeypatch, tmp_path,
+                                                                        capsys):
+    monkeypatch.setenv("ORIENTLAB_BWRAP", old_bwrap)
+    name = "02-principal-rotations"
+    exercises = notebook_exercises(name)
+    report = run_notebook(source(name), tmp_path, exercises, cell_timeout=CELL_TIMEOUT, timeout=120,
+                          memory_mb=2048, sandboxed=True, notebook_name=name)
+    assert not report.reasons, report.reasons
+    subs = tmp_path / "subs" / "ann"
+    subs.mkdir(parents=True)
+    nbformat.write(source(name), subs / f"{name}.ipynb")
+    summary = grade.main(submissions=str(tmp_path / "subs"), db=str(tmp_path / "g.sqlite"),
+                         csv=str(tmp_path / "g.csv"), feedback=None, jobs=1, cell_timeout=CELL_TIMEOUT,
+                         timeout=120, secret=str(tmp_path / "course.secret"), only=[name])
+    assert summary["problems"] == 0
+    rows = (tmp_path / "g.csv").read_text().splitlines()
+    header, ann = rows[0].split(","), rows[1].split(",")
+    for ex in exercises:
+        assert float(ann[header.index(ex.id)]) == REGISTRY[ex.id].points, (ex.id, rows)
+    assert "older than the sandbox prefers" in capsys.readouterr().err
