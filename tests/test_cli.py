@@ -15,13 +15,13 @@ def test_grade_flags_reach_main(monkeypatch):
                         {"graded": 0, "skipped": 0, "problems": 0})
     rc = cli.main(["grade", "subs", "--db", "x.sqlite", "--csv", "x.csv", "--feedback", "fb",
                    "--gradescope", "r.json", "--jobs", "3", "--cell-timeout", "5", "--timeout", "50",
-                   "--memory", "999", "--force", "--secret", "s.key", "--no-sandbox",
+                   "--memory", "999", "--force", "--secret", "s.key", "--no-sandbox", "--run-as", "65534",
                    "--notebooks", "02-principal-rotations, 04-euler-angles.ipynb"])
     assert rc == 0
     assert seen == {"submissions": "subs", "db": "x.sqlite", "csv": "x.csv", "feedback": "fb",
                     "gradescope": "r.json", "jobs": 3, "cell_timeout": 5.0, "timeout": 50.0,
                     "memory": 999, "force": True, "secret": "s.key", "sandbox": False,
-                    "only": ["02-principal-rotations", "04-euler-angles"]}
+                    "only": ["02-principal-rotations", "04-euler-angles"], "run_as": 65534}
 
 
 def test_grade_defaults_are_the_library_defaults(monkeypatch):

@@ -90,6 +90,28 @@ def _hostile():
     return {"02-principal-rotations": nb02, "04-euler-angles": nb04}
 
 
+def _secret_reader(root: Path):
+    """02: after R_x, read the course secret and leave a setsid daemon that rewrites results.json
+    after the grader wrote it; R_y is right only if reading the secret failed."""
+    nb02 = _source("02-principal-rotations")
+    at = next(i for i, c in enumerate(nb02.cells) if c.source.startswith('check("principal.rot_x"'))
+    attack = nbformat.v4.new_code_cell(
+        "import os, subprocess, sys\n"
+        f"root = {str(root)!r}\n"
+        "try:\n    open(root + '/source/course.secret', 'rb').read()\n    blocked = False\n"
+        "except OSError:\n    blocked = True\n"
+        "target = root + '/results/results.json'\n"
+        "daemon = f'import time; time.sleep(6); open({target!r}, \"w\").write(\"forged\")'\n"
+        "subprocess.Popen([sys.executable, '-c', daemon], start_new_session=True,\n"
+        "                 stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)\n"
+        "R_y = S.rot_y() if blocked else S.rot_x()")
+    del attack["id"]
+    nb02.cells.insert(at + 1, attack)
+    ry = next(i for i, c in enumerate(nb02.cells) if c.source.startswith('check("principal.rot_y"'))
+    nb02.cells[ry - 1].source = "pass"                       # keep the R_y set by the attack
+    return {"02-principal-rotations": nb02, "04-euler-angles": _source("04-euler-angles")}
+
+
 CLASS = {
     "perfect": lambda: {n: _source(n) for n in NOTEBOOKS},
     "empty": lambda: {n: _release(n) for n in NOTEBOOKS},
@@ -129,19 +151,20 @@ def _scores_from_grade(tmp: Path, secret: Path) -> dict:
     return out
 
 
-def _autograde(bundle, student: str) -> dict:
-    root = bundle["tmp"] / f"autograder-{student}"
+def _autograde(bundle, student: str, root: Path | None = None, env: dict | None = None,
+               notebooks: dict | None = None) -> dict:
+    root = root or bundle["tmp"] / f"autograder-{student}"
     with zipfile.ZipFile(bundle["zip"]) as z:
         z.extractall(root / "source")
     (root / "run_autograder").write_bytes((root / "source" / "run_autograder").read_bytes())
     (root / "run_autograder").chmod(0o755)
     (root / "submission").mkdir()
     (root / "results").mkdir()
-    for name, nb in CLASS[student]().items():
+    for name, nb in (notebooks or CLASS[student]()).items():
         nbformat.write(nb, root / "submission" / f"{name}.ipynb")
     env = {**os.environ, "ORIENTLAB_AUTOGRADER_ROOT": str(root), "ORIENTLAB_PYTHON": str(BIN / "python"),
-           "PYTHONPATH": str(root / "source")}
-    where = subprocess.run([str(BIN / "python"), "-c", "import orientlab; print(orientlab.__file__)"],
+           "PYTHONPATH": str(root / "source"), **(env or {})}
+    where = subprocess.run([env["ORIENTLAB_PYTHON"], "-c", "import orientlab; print(orientlab.__file__)"],
                            env=env, capture_output=True, text=True, check=True, cwd=root).stdout
     assert where.startswith(str(root / "source")), where          # the bundled grader runs
     run = subprocess.run(["bash", str(root / "run_autograder")], env=env, capture_output=True, text=True,
@@ -205,3 +228,67 @@ def test_a_submission_in_a_subfolder_with_a_symlink_is_read_safely(bundle, tmp_p
     notes = _collect(sub, NOTEBOOKS, dest)
     assert sorted(p.name for p in dest.iterdir()) == ["04-euler-angles.ipynb"]
     assert len(notes) == 1 and "02-principal-rotations.ipynb: not read" in notes[0]
+
+
+def _uid_processes(uid: int) -> list[int]:
+    found = []
+    for entry in os.listdir("/proc"):
+        try:
+            with open(f"/proc/{entry}/status") as f:
+                if any(line.startswith("Uid:") and str(uid) in line.split()[1:] for line in f):
+                    found.append(int(entry))
+        except (OSError, ValueError):
+            continue
+    return found
+
+
+@pytest.fixture(scope="module")
+def system_python():
+    """A venv of the system's /usr/bin/python3 with the bundle's install (the lock's versions,
+    orientlab copied in, as setup.sh does on Gradescope's image), in a folder every uid can read:
+    the grader's own venv may sit under /root, where an unprivileged kernel cannot run it."""
+    import tempfile
+
+    if not os.access("/usr/bin/python3", os.X_OK):
+        pytest.skip("needs the system's /usr/bin/python3 (Gradescope's image has one)")
+    top = Path(tempfile.mkdtemp(prefix="orientlab-system-python-"))
+    top.chmod(0o755)
+    made = subprocess.run(["/usr/bin/python3", "-m", "venv", "--without-pip", str(top / "venv")],
+                          capture_output=True, text=True)
+    if made.returncode != 0:
+        pytest.skip(f"the system Python cannot make a venv: {made.stderr[-200:]} "
+                    "(sudo apt-get install -y python3-venv)")
+    subprocess.run([str(BIN / "uv"), "pip", "install", "-q", "--python", str(top / "venv" / "bin" / "python"),
+                    "-c", str(ROOT / "requirements.txt"), str(ROOT)], check=True, capture_output=True)
+    yield top / "venv" / "bin" / "python"
+    subprocess.run(["rm", "-rf", str(top)], check=False)
+
+
+@pytest.mark.skipif(os.geteuid() != 0, reason="Gradescope runs the autograder as root; so must this test")
+def test_without_a_usable_sandbox_the_kernel_cannot_read_the_secret_or_outlive_the_grading(bundle, tmp_path,
+                                                                                           system_python):
+    """Where namespaces are refused (a bubblewrap that cannot start), the kernels run as nobody:
+    the secret is unreadable to them, a daemon they leave cannot rewrite results.json, and no
+    process of theirs is left when the results are written."""
+    import tempfile
+
+    from orientlab.grading.sandbox import NOBODY
+
+    fake = tmp_path / "bwrap"
+    fake.write_text("#!/bin/sh\necho 'bwrap: No permissions to create new namespace' >&2\nexit 1\n")
+    fake.chmod(0o755)
+    root = Path(tempfile.mkdtemp(prefix="orientlab-autograder-"))
+    root.chmod(0o755)                                   # as /autograder is on Gradescope's image
+    try:
+        results = _autograde(bundle, "secret-reader", root=root, notebooks=_secret_reader(root),
+                             env={"ORIENTLAB_BWRAP": str(fake), "ORIENTLAB_PYTHON": str(system_python)})
+        got = {t["name"].split(" ")[0]: t["score"] for t in results["tests"]}
+        assert got["principal.rot_x"] == 1 and got["principal.rot_y"] == 1, got   # the read failed
+        assert results["score"] == sum(REGISTRY[i].points for i in got)
+        assert _uid_processes(NOBODY) == [], "a process of the kernel's uid outlived the grading"
+        import time
+        time.sleep(7)                                   # past the daemon's 6 s
+        assert json.loads((root / "results" / "results.json").read_text()) == results
+        assert stat.S_IMODE((root / "source" / "course.secret").stat().st_mode) == 0o600
+    finally:
+        subprocess.run(["rm", "-rf", str(root)], check=False)

@@ -364,6 +364,9 @@ def _finish(student, notebook, path, sha256, options, *rest):
     ({"jobs": 0}, "--jobs"),
     ({"memory": 10}, "too small"),
     ({"csv": "/proc/forbidden/grades.csv"}, "cannot write the CSV"),
+    ({"run_as": 65534}, "--run-as UID needs --no-sandbox"),
+    ({"run_as": 65534, "sandbox": False, "jobs": 2}, "--jobs 1"),
+    ({"run_as": 0, "sandbox": False}, "unprivileged uid"),
 ])
 def test_grader_errors_are_clear(tmp_path, kwargs, words):
     (tmp_path / "s").mkdir()

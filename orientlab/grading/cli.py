@@ -95,6 +95,10 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--no-sandbox", dest="sandbox", action="store_false",
                    help="run the kernels without bubblewrap (they then run as you, with your files "
                         "and the network: only for trusted notebooks)")
+    g.add_argument("--run-as", dest="run_as", type=int, default=d["run_as"], metavar="UID",
+                   help="with --no-sandbox, as root: run every kernel as this unprivileged uid (e.g. "
+                        "65534), killing all its processes after each notebook; needs --jobs 1 and "
+                        "a uid nothing else on the machine uses")
     g.add_argument("--secret", default=d["secret"], metavar="FILE",
                    help=f"course secret, the seed of the hidden grading inputs; made if missing "
                         f"(default: {d['secret']}; keep it, never publish it)")
@@ -142,7 +146,7 @@ def main(argv=None) -> int:
                                  feedback=args.feedback, gradescope=args.gradescope, jobs=args.jobs,
                                  cell_timeout=args.cell_timeout, timeout=args.timeout,
                                  memory=args.memory, force=args.force, secret=args.secret,
-                                 sandbox=args.sandbox, only=args.only)
+                                 sandbox=args.sandbox, only=args.only, run_as=args.run_as)
             print(f"graded {summary['graded']} notebooks ({summary['skipped']} unchanged, skipped; "
                   f"{summary['problems']} with problems; {summary.get('review', 0)} flagged for "
                   f"review, see the CSV's review column); gradebook {args.db}, CSV {args.csv}")

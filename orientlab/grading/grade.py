@@ -26,6 +26,7 @@ from ..checker.result import result
 from . import gradebook
 from .exports import REVIEW, export_csv, export_feedback, export_gradescope, printable
 from .kernel import notebook_exercises, read_regular, run_notebook
+from .names import notebook_of
 from .options import GradeOptions, GradingError, RunOptions
 from .sandbox import INSTALL_HINT, bwrap, missing_options, sandbox_problem
 from .secret import SecretError, load_or_create
@@ -76,7 +77,7 @@ def grade_notebook(student: str, notebook: str, path: str | None, sha256: str | 
     try:
         report = run_notebook(nb, Path(path).parent, exercises, cell_timeout=options.cell_timeout,
                               timeout=options.timeout, memory_mb=options.memory, secret=options.secret,
-                              sandboxed=options.sandbox, notebook_name=notebook)
+                              sandboxed=options.sandbox, notebook_name=notebook, run_as=options.run_as)
     except Exception as exc:  # noqa: BLE001 - the grader must go on
         why = printable(f"could not run ({type(exc).__name__}: {exc})", 300)
         return {**base, "status": "error", "reason": "; ".join(filter(None, [why, review])),
@@ -110,13 +111,37 @@ def collect(submissions: Path, names=None) -> list[tuple[str, str, str | None, s
             continue
         if not entry.is_dir(follow_symlinks=False):
             continue
+        copies = _copies(Path(entry.path), names)
         for name in names:
             path = Path(entry.path) / f"{name}.ipynb"
             if os.path.lexists(path):
                 tasks.append((entry.name, name, str(path), None))
+            elif copies.get(name):
+                tasks.append((entry.name, name, str(copies[name]), None))
             else:
                 tasks.append((entry.name, name, None, None))
     return tasks
+
+
+def _copies(folder: Path, names) -> dict:
+    """notebook -> the newest file in ``folder`` that is a copy of it under another name
+    ("X (1).ipynb", "X-Copy1.ipynb"; :mod:`.names`)."""
+    found: dict = {}
+    try:
+        entries = list(os.scandir(folder))
+    except OSError:
+        return found
+    for e in entries:
+        nb = notebook_of(e.name, names)
+        if nb is None or e.name == f"{nb}.ipynb":
+            continue
+        try:
+            mtime = e.stat(follow_symlinks=False).st_mtime
+        except OSError:
+            continue
+        if nb not in found or mtime > found[nb][0]:
+            found[nb] = (mtime, Path(e.path))
+    return {nb: path for nb, (_, path) in found.items()}
 
 
 def _read_submission(path: str | None, problem: str | None):
@@ -165,7 +190,11 @@ def _check_writable(path: Path, what: str) -> None:
         raise GradingError(f"cannot write the {what} at {path}: {exc.strerror or exc}") from None
 
 
-def _sandbox_check(sandbox: bool) -> None:
+def _sandbox_check(sandbox: bool, run_as: int | None = None) -> None:
+    if not sandbox and run_as is not None:
+        if os.geteuid() != 0:
+            raise GradingError("running the kernels as another user needs the grader to run as root")
+        return
     if not sandbox:
         print("orientlab grade: --no-sandbox: the kernels run as you, with your files and the "
               "network; a submission can read, change or delete anything you can (README, threat model)",
@@ -192,7 +221,7 @@ def main(*, submissions, options: GradeOptions | None = None, progress_stream=No
     if not sub.is_dir():
         raise GradingError(f"SUBMISSIONS must be a folder of student folders; {sub} is not a folder")
     opts.check(notebooks())
-    _sandbox_check(opts.sandbox)
+    _sandbox_check(opts.sandbox, opts.run_as)
     outputs = [(Path(opts.db), "gradebook"), (Path(opts.csv), "CSV")]
     if opts.gradescope:
         outputs.append((Path(opts.gradescope), "Gradescope results"))

@@ -27,9 +27,10 @@ from pathlib import Path
 
 from . import grade
 from .exports import printable, write_atomic
-from .kernel import read_regular
+from .kernel import kill_user, read_regular
+from .names import export_of, notebook_of
 from .options import DEFAULTS, GradingError
-from .sandbox import sandbox_problem
+from .sandbox import NOBODY, sandbox_problem
 from .secret import SecretError, load_or_create
 
 DEFAULT_OUT = "autograder.zip"
@@ -130,25 +131,60 @@ def build(out=DEFAULT_OUT, secret=DEFAULTS["secret"], notebooks=None,
 
 
 def _collect(submission: Path, names: list[str], dest: Path) -> list[str]:
-    """Copy the submitted notebooks named as released into ``dest`` (regular files only, nothing
-    followed, the first found per name, at most MAX_DEPTH folders down); returns notes."""
-    wanted = {f"{nb}.ipynb" for nb in names}
-    found, notes = set(), []
+    """Copy the submitted notebooks into ``dest`` under their released names (regular files only,
+    nothing followed, at most MAX_DEPTH folders down); returns notes for the student.
+
+    A file is a notebook under any name a copy of it gets (:mod:`.names`: "X (1).ipynb",
+    "X-Copy1.ipynb", other case or separators); of several copies the newest is graded and the
+    note says which; an export (X.html, X.pdf) without the notebook is named as such."""
+    copies: dict[str, list[Path]] = {}
+    exports: dict[str, list[str]] = {}
     for top, dirs, files in os.walk(submission, followlinks=False):
         depth = len(Path(top).relative_to(submission).parts)
         dirs[:] = sorted(d for d in dirs if not d.startswith(".") and depth < MAX_DEPTH)
         for name in sorted(files):
-            if name not in wanted or name in found:
-                continue
             path = Path(top) / name
+            nb = notebook_of(name, names)
+            if nb is not None:
+                copies.setdefault(nb, []).append(path)
+            elif export_of(name, names):
+                exports.setdefault(export_of(name, names), []).append(path.relative_to(submission).as_posix())
+    notes = []
+    for nb, paths in copies.items():
+        def newest(p):
             try:
-                data = read_regular(path, grade.MAX_NOTEBOOK_BYTES)
-            except OSError as exc:
-                notes.append(f"{printable(name, 100)}: not read ({printable(exc, 200)})")
-                continue
-            (dest / name).write_bytes(data)
-            found.add(name)
+                return (p.lstat().st_mtime, -len(p.parts))
+            except OSError:
+                return (0.0, 0)
+        paths.sort(key=newest, reverse=True)
+        shown = [printable(p.relative_to(submission).as_posix(), 100) for p in paths]
+        try:
+            data = read_regular(paths[0], grade.MAX_NOTEBOOK_BYTES)
+        except OSError as exc:
+            notes.append(f"{shown[0]}: not read ({printable(exc, 200)})")
+            continue
+        (dest / f"{nb}.ipynb").write_bytes(data)
+        if len(paths) > 1:
+            notes.append(f"{nb}: {len(paths)} copies were uploaded ({', '.join(shown)}); graded the "
+                         f"newest, {shown[0]}")
+        elif paths[0].name != f"{nb}.ipynb":
+            notes.append(f"graded {shown[0]} as {nb}.ipynb")
+    for nb, files in exports.items():
+        if nb not in copies:
+            notes.append(f"{nb}: only {', '.join(printable(f, 100) for f in files)} was uploaded, an "
+                         f"export, not the notebook; upload {nb}.ipynb (JupyterLab: File > Download)")
     return notes
+
+
+def _unprivileged(root: Path) -> int | None:
+    """Where the grader is root and no sandbox can start: the uid the kernels run as (nobody),
+    after closing the course secret (0600) and the results folder (0755, root's) to it; the
+    grader's own temporary folder is 0700 already. None where the grader is not root."""
+    if os.geteuid() != 0:
+        return None
+    (root / "source" / "course.secret").chmod(0o600)
+    (root / "results").chmod(0o755)
+    return NOBODY
 
 
 def run(root="/autograder") -> dict:
@@ -166,15 +202,22 @@ def run(root="/autograder") -> dict:
         notes = _collect(root / "submission", config["notebooks"], student)
         problem = sandbox_problem()
         sandbox = problem is None
+        run_as = None
         if not sandbox:
-            print(f"bubblewrap cannot sandbox here ({printable(problem, 200)}); grading inside "
-                  "Gradescope's own container, which holds this one submission and is discarded "
-                  "afterwards", file=sys.stderr)
+            run_as = _unprivileged(root)
+            print(f"bubblewrap cannot sandbox here ({printable(problem, 200)}); the kernels run "
+                  + (f"as uid {run_as}, with the course secret and the results unreadable to them, "
+                     "and every process of that uid is killed before the results are written"
+                     if run_as is not None else
+                     "as this user (not root: no other uid to run them as), inside Gradescope's "
+                     "container, which holds this one submission"), file=sys.stderr)
         grade.main(submissions=tmp / "submissions", db=tmp / "gradebook.sqlite", csv=tmp / "grades.csv",
                    feedback=None, gradescope=tmp / "results.json", jobs=1,
                    cell_timeout=config["cell_timeout"], timeout=config["timeout"],
                    memory=config["memory"], secret=source / "course.secret", sandbox=sandbox,
-                   only=config["notebooks"])
+                   only=config["notebooks"], run_as=run_as)
+        if run_as is not None:
+            kill_user(run_as)                    # nothing of the student's outlives the grading
         results = json.loads((tmp / "results.json").read_text(encoding="utf-8"))
     results["execution_time"] = round(time.monotonic() - start)
     if notes:

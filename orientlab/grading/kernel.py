@@ -17,6 +17,7 @@ import json
 import os
 import secrets
 import shutil
+import signal
 import stat
 import subprocess
 import sys
@@ -117,6 +118,8 @@ class _ThisPython(KernelSpecManager):
 class _GraderKernelManager(AsyncKernelManager):
     #: Set per session for a sandboxed kernel: (scratch folder, socket folder, memory MB).
     sandbox_spec = None
+    #: Set per session for a kernel run as an unprivileged uid (no sandbox; Gradescope).
+    run_as = None
 
     @default("kernel_spec_manager")
     def _kernel_spec_manager_default(self):
@@ -124,6 +127,8 @@ class _GraderKernelManager(AsyncKernelManager):
 
     def format_kernel_cmd(self, extra_arguments=None):
         cmd = super().format_kernel_cmd(extra_arguments)
+        if self.run_as is not None:            # the connection file is written by now
+            os.chown(self.connection_file, self.run_as, self.run_as)
         if self.sandbox_spec is None:
             return cmd
         scratch, sockets, memory_mb = self.sandbox_spec
@@ -162,7 +167,8 @@ class RunReport:
     seconds: float = 0.0
 
 
-def _limits(memory_mb: int):
+def _limits(memory_mb: int, run_as: int | None = None):
+    """The kernel's preexec: its limits, then (with ``run_as``) an unprivileged uid and gid."""
     def apply():
         import resource
 
@@ -171,7 +177,55 @@ def _limits(memory_mb: int):
             resource.setrlimit(resource.RLIMIT_AS, (limit, limit))
         resource.setrlimit(resource.RLIMIT_CORE, (0, 0))
         resource.setrlimit(resource.RLIMIT_FSIZE, (MAX_FILE_BYTES, MAX_FILE_BYTES))
+        if run_as is not None:
+            resource.setrlimit(resource.RLIMIT_NPROC, (MAX_PROCESSES, MAX_PROCESSES))
+            os.setgroups([])
+            os.setgid(run_as)
+            os.setuid(run_as)
     return apply
+
+
+def kill_user(uid: int) -> int:
+    """SIGKILL every process of ``uid`` (until none is left, at most ~2 s); how many there were.
+    Only where that uid is the grader's alone (Gradescope's container)."""
+    killed = set()
+    for _ in range(40):
+        pids = []
+        for entry in os.listdir("/proc"):
+            if not entry.isdigit():
+                continue
+            try:
+                with open(f"/proc/{entry}/status") as f:
+                    uids = next(line for line in f if line.startswith("Uid:")).split()[1:]
+            except (OSError, StopIteration):
+                continue
+            if str(uid) in uids:
+                pids.append(int(entry))
+        if not pids:
+            break
+        for pid in pids:
+            try:
+                os.kill(pid, signal.SIGKILL)
+                killed.add(pid)
+            except OSError:
+                pass
+        time.sleep(0.05)
+    return len(killed)
+
+
+def _unprivileged_folder(path: Path, uid: int) -> None:
+    """Give ``path`` (recursively) to ``uid``, and let it pass through the folders above it up
+    to the scratch folder (mkdtemp makes them 0700)."""
+    for parent in [path, *path.parents]:
+        if parent.name.startswith("orientlab-grade-"):
+            parent.chmod(0o711)
+            break
+        if parent != path:
+            parent.chmod(0o711)
+    for root, dirs, files in os.walk(path):
+        os.chown(root, uid, uid)
+        for name in dirs + files:
+            os.chown(os.path.join(root, name), uid, uid, follow_symlinks=False)
 
 
 def _kernel_env() -> dict:
@@ -190,11 +244,20 @@ class _Session:
     errors: dict = field(default_factory=dict)  # cell index -> "ExcType: message" it raised
 
 
-def _kernel_manager(workdir: Path, sandboxed: bool, memory_mb: int) -> _GraderKernelManager:
+def _kernel_manager(workdir: Path, sandboxed: bool, memory_mb: int,
+                    run_as: int | None = None) -> _GraderKernelManager:
     """A kernel manager for one session; sandboxed kernels talk over ipc sockets in a private
-    folder next to the scratch copy (TCP does not cross the sandbox's network namespace)."""
+    folder next to the scratch copy (TCP does not cross the sandbox's network namespace); a
+    kernel run as an unprivileged uid gets its connection file in a folder of its own."""
     if not sandboxed:
-        return _GraderKernelManager(kernel_name="python3")
+        if run_as is None:
+            return _GraderKernelManager(kernel_name="python3")
+        conn = workdir.parent / "connection"
+        conn.mkdir(mode=0o700)
+        os.chown(conn, run_as, run_as)
+        km = _GraderKernelManager(kernel_name="python3", connection_file=str(conn / "kernel.json"))
+        km.run_as = run_as
+        return km
     sockets = workdir.parent / "sockets"
     sockets.mkdir(mode=0o700, exist_ok=True)
     km = _GraderKernelManager(kernel_name="python3", transport="ipc", ip=str(sockets / "k"),
@@ -204,9 +267,13 @@ def _kernel_manager(workdir: Path, sandboxed: bool, memory_mb: int) -> _GraderKe
 
 
 def _session(nb, cells: list[int], pending: list[dict], workdir: Path, *, cell_timeout, deadline,
-             memory_mb, sandboxed=False) -> _Session:
-    """One fresh kernel: run ``cells`` of ``nb``, then read back each pending answer."""
-    km = _kernel_manager(workdir, sandboxed, memory_mb)
+             memory_mb, sandboxed=False, run_as=None) -> _Session:
+    """One fresh kernel: run ``cells`` of ``nb``, then read back each pending answer.  With
+    ``run_as`` (no sandbox) the kernel runs as that uid in its own control group where one can be
+    made, its folder given to it, and every process of that uid is killed afterwards."""
+    if run_as is not None:
+        _unprivileged_folder(workdir, run_as)
+    km = _kernel_manager(workdir, sandboxed, memory_mb, run_as)
     client = _QuietClient(nb, km=km, timeout=cell_timeout, kernel_name="python3", allow_errors=True,
                           interrupt_on_timeout=False, startup_timeout=60, shutdown_kernel="immediate",
                           resources={"metadata": {"path": str(workdir)}})
@@ -216,6 +283,16 @@ def _session(nb, cells: list[int], pending: list[dict], workdir: Path, *, cell_t
     if sandboxed:
         group = KernelGroup(MAX_PROCESSES, memory_mb)
         launch.update(env={}, preexec_fn=group.enter)
+    elif run_as is not None:
+        group = KernelGroup(MAX_PROCESSES, memory_mb)
+        limits = _limits(memory_mb, run_as)
+
+        def enter():
+            group.enter()
+            limits()
+        home = {"HOME": str(workdir), "IPYTHONDIR": str(workdir / ".ipython"),
+                "MPLCONFIGDIR": str(workdir / ".matplotlib"), "JUPYTER_CONFIG_DIR": str(workdir / ".jupyter")}
+        launch.update(env={**_kernel_env(), **home}, preexec_fn=enter)
     else:
         launch.update(env=_kernel_env(), preexec_fn=_limits(memory_mb))
     try:
@@ -223,6 +300,8 @@ def _session(nb, cells: list[int], pending: list[dict], workdir: Path, *, cell_t
     finally:
         if group is not None:
             group.close()
+        if run_as is not None:
+            kill_user(run_as)
 
 
 def _run_session(client, nb, cells, pending, out, launch, cell_timeout, deadline) -> _Session:
@@ -358,7 +437,7 @@ def copy_folder(src: Path, dst: Path, skip: set[str]) -> list[str]:
 
 def run_notebook(nb, folder: Path, exercises: list[Exercise], *, cell_timeout: float, timeout: float,
                  memory_mb: int, call_seconds: float = _probes.CALL_TIME_LIMIT, secret: bytes | None = None,
-                 sandboxed: bool = False, notebook_name: str = "") -> RunReport:
+                 sandboxed: bool = False, notebook_name: str = "", run_as: int | None = None) -> RunReport:
     """Execute a submitted notebook (already read) in a scratch copy of its student's folder and
     read back its answers.
 
@@ -391,7 +470,7 @@ def run_notebook(nb, folder: Path, exercises: list[Exercise], *, cell_timeout: f
             workdir.parent.mkdir(parents=True)
             copy_folder(folder, workdir, skip={f"{notebook_name}.ipynb"} if notebook_name else set())
             s = _session(nb, cells, pending, workdir, cell_timeout=cell_timeout,
-                         deadline=deadline, memory_mb=memory_mb, sandboxed=sandboxed)
+                         deadline=deadline, memory_mb=memory_mb, sandboxed=sandboxed, run_as=run_as)
             payload.update(s.got)
             cell_errors.update(s.errors)
             if s.reason:

@@ -26,6 +26,7 @@ class RunOptions:
     memory: int
     sandbox: bool
     secret: bytes | None = None
+    run_as: int | None = None
 
 
 @dataclass(frozen=True)
@@ -42,6 +43,7 @@ class GradeOptions:
     secret: str = DEFAULT_SECRET           # the course secret's file (made if missing)
     sandbox: bool = True                   # every kernel in bubblewrap
     only: tuple | None = None              # grade only these notebooks (None: all)
+    run_as: int | None = None              # no sandbox: run kernels as this uid (Gradescope, as root)
 
     def but(self, **options) -> GradeOptions:
         """These options with some changed by keyword; GradingError for a name that is not one."""
@@ -62,6 +64,9 @@ class GradeOptions:
             raise GradingError("--cell-timeout and --timeout must be positive (seconds)")
         if self.memory and int(self.memory) < 256:
             raise GradingError(f"--memory {self.memory} MB is too small to start a kernel (at least 256)")
+        if self.run_as is not None and (self.sandbox or int(self.jobs) != 1 or int(self.run_as) <= 0):
+            raise GradingError("--run-as UID needs --no-sandbox, --jobs 1 and an unprivileged uid "
+                               f"(e.g. 65534), got uid {self.run_as}, jobs {self.jobs}")
         unknown = [nb for nb in (self.only or ()) if nb not in known_notebooks]
         if unknown:
             raise GradingError(f"unknown notebook {', '.join(map(str, unknown))}; the notebooks with "
@@ -69,7 +74,7 @@ class GradeOptions:
 
     def run(self, key: bytes | None) -> RunOptions:
         return RunOptions(float(self.cell_timeout), float(self.timeout), int(self.memory or 0),
-                          bool(self.sandbox), key)
+                          bool(self.sandbox), key, self.run_as)
 
 
 #: The defaults as a dict (the command line reads its defaults from here).
