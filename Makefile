@@ -22,7 +22,9 @@ all: test
 # requirements.txt is the lock: the exact version of every runtime and dev dependency that
 # `make test` passed with (one row per Python where versions differ). Every install path takes
 # it as constraints: here, the Gradescope bundle's setup.sh, environment.yml. uv installs it
-# (several times faster than pip on a new venv); plain pip when uv cannot be installed.
+# (several times faster than pip on a new venv) and compiles the bytecode as pip does (without it
+# every kernel compiles sympy and matplotlib again: 3 s instead of 1 per start); plain pip when uv
+# cannot be installed.
 # INSTALLER=pip skips uv.
 LOCK := requirements.txt
 UV   := $(BIN)/uv
@@ -31,7 +33,7 @@ $(STAMP): pyproject.toml $(LOCK)
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	@if [ "$(INSTALLER)" = uv ] && $(PIP) install -c $(LOCK) uv; then \
 	  echo "$(UV) pip install -c $(LOCK) -e '.[dev]'"; \
-	  $(UV) pip install --python $(BIN)/python -q -c $(LOCK) -e '.[dev]'; \
+	  $(UV) pip install --python $(BIN)/python -q --compile-bytecode -c $(LOCK) -e '.[dev]'; \
 	else \
 	  echo "uv could not be installed: installing with pip instead"; \
 	  $(PIP) install --upgrade pip && $(PIP) install -c $(LOCK) -e '.[dev]'; \

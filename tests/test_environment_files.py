@@ -78,3 +78,16 @@ def test_python_floor_matches(version):
     assert f"python>={version}" in (ROOT / "environment.yml").read_text()
     assert f"--python-version {version}" in (ROOT / "Makefile").read_text(), \
         "the lock must be resolved for the oldest Python pyproject.toml allows"
+
+
+def test_the_venv_has_compiled_bytecode():
+    """Every kernel imports sympy and matplotlib: without the .pyc files an installer left out
+    (uv without --compile-bytecode) each start compiles them again, 3 s instead of 1, and a
+    sandboxed kernel cannot write them."""
+    import importlib.util
+
+    import matplotlib
+    import sympy
+
+    for module in (sympy, matplotlib):
+        assert Path(importlib.util.cache_from_source(module.__file__)).exists(), module.__name__

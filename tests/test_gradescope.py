@@ -253,13 +253,18 @@ def system_python():
         pytest.skip("needs the system's /usr/bin/python3 (Gradescope's image has one)")
     top = Path(tempfile.mkdtemp(prefix="orientlab-system-python-"))
     top.chmod(0o755)
-    made = subprocess.run(["/usr/bin/python3", "-m", "venv", "--without-pip", str(top / "venv")],
-                          capture_output=True, text=True)
+    uv = BIN / "uv"                      # make venv's installer; pip (as setup.sh) without it
+    made = subprocess.run(["/usr/bin/python3", "-m", "venv", *(["--without-pip"] if uv.exists() else []),
+                           str(top / "venv")], capture_output=True, text=True)
     if made.returncode != 0:
         pytest.skip(f"the system Python cannot make a venv: {made.stderr[-200:]} "
                     "(sudo apt-get install -y python3-venv)")
-    subprocess.run([str(BIN / "uv"), "pip", "install", "-q", "--python", str(top / "venv" / "bin" / "python"),
-                    "-c", str(ROOT / "requirements.txt"), str(ROOT)], check=True, capture_output=True)
+    python = top / "venv" / "bin" / "python"
+    install = ([str(uv), "pip", "install", "-q", "--compile-bytecode", "--python", str(python)]
+               if uv.exists() else
+               [str(python), "-m", "pip", "install", "-q"])
+    subprocess.run([*install, "-c", str(ROOT / "requirements.txt"), str(ROOT)], check=True,
+                   capture_output=True)
     yield top / "venv" / "bin" / "python"
     subprocess.run(["rm", "-rf", str(top)], check=False)
 

@@ -124,7 +124,7 @@ def _reap(pid: int, kill: bool, deadline: float):
         if done:
             return status
         kill = time.monotonic() >= deadline
-        time.sleep(0.01)
+        time.sleep(0.001)
 
 
 def _drain(fd) -> list:
