@@ -297,3 +297,17 @@ def test_without_a_usable_sandbox_the_kernel_cannot_read_the_secret_or_outlive_t
         assert stat.S_IMODE((root / "source" / "course.secret").stat().st_mode) == 0o600
     finally:
         subprocess.run(["rm", "-rf", str(root)], check=False)
+
+
+def test_when_the_autograder_itself_fails_results_json_says_so(tmp_path):
+    """No config in the source folder: the grader fails, and results.json still holds one visible
+    'Autograder error' test that says it is not the student's work (valid Gradescope format)."""
+    from orientlab.grading.gradescope import _main
+
+    (tmp_path / "source").mkdir()
+    (tmp_path / "submission").mkdir()
+    assert _main(["--root", str(tmp_path)]) == 2
+    results = json.loads((tmp_path / "results" / "results.json").read_text())
+    jsonschema.validate(results, GRADESCOPE_SCHEMA)
+    assert [t["name"] for t in results["tests"]] == ["Autograder error"]
+    assert "not your work" in results["tests"][0]["output"]

@@ -29,7 +29,7 @@ from . import grade
 from .exports import printable, write_atomic
 from .kernel import kill_user, read_regular
 from .names import export_of, notebook_of
-from .options import DEFAULTS, GradingError
+from .options import DEFAULTS
 from .sandbox import NOBODY, sandbox_problem
 from .secret import SecretError, load_or_create
 
@@ -211,19 +211,36 @@ def run(root="/autograder") -> dict:
                      if run_as is not None else
                      "as this user (not root: no other uid to run them as), inside Gradescope's "
                      "container, which holds this one submission"), file=sys.stderr)
-        grade.main(submissions=tmp / "submissions", db=tmp / "gradebook.sqlite", csv=tmp / "grades.csv",
-                   feedback=None, gradescope=tmp / "results.json", jobs=1,
-                   cell_timeout=config["cell_timeout"], timeout=config["timeout"],
-                   memory=config["memory"], secret=source / "course.secret", sandbox=sandbox,
-                   only=config["notebooks"], run_as=run_as)
-        if run_as is not None:
-            kill_user(run_as)                    # nothing of the student's outlives the grading
+        try:
+            grade.main(submissions=tmp / "submissions", db=tmp / "gradebook.sqlite",
+                       csv=tmp / "grades.csv", feedback=None, gradescope=tmp / "results.json", jobs=1,
+                       cell_timeout=config["cell_timeout"], timeout=config["timeout"],
+                       memory=config["memory"], secret=source / "course.secret", sandbox=sandbox,
+                       only=config["notebooks"], run_as=run_as)
+        finally:
+            if run_as is not None:
+                kill_user(run_as)                # nothing of the student's outlives the grading
         results = json.loads((tmp / "results.json").read_text(encoding="utf-8"))
     results["execution_time"] = round(time.monotonic() - start)
     if notes:
         results["output"] = (results.get("output", "") + "\n" + "\n".join(notes)).strip()
     write_atomic(results_path, json.dumps(results, indent=1))
     return results
+
+
+def _write_error(root: Path, why: str) -> None:
+    """results.json when the autograder itself failed: one visible failed test that says so, so a
+    student never sees a blank 0 that looks like their own."""
+    message = ("The autograder failed, not your work: " + why + ". Your instructor can see this; "
+               "resubmitting will not help until it is fixed.")
+    results = {"score": 0.0, "output": message, "output_format": "text",
+               "tests": [{"name": "Autograder error", "score": 0.0, "max_score": 0.0, "status": "failed",
+                          "output": message, "output_format": "text", "visibility": "visible"}]}
+    try:
+        (root / "results").mkdir(parents=True, exist_ok=True)
+        write_atomic(root / "results" / "results.json", json.dumps(results, indent=1))
+    except OSError as exc:
+        print(f"orientlab autograder: cannot write results.json: {exc}", file=sys.stderr)
 
 
 def _main(argv=None) -> int:
@@ -233,8 +250,10 @@ def _main(argv=None) -> int:
     args = parser.parse_args(argv)
     try:
         results = run(args.root)
-    except GradingError as exc:
-        print(f"orientlab autograder: error: {exc}", file=sys.stderr)
+    except Exception as exc:  # noqa: BLE001 - results.json is written whatever went wrong
+        why = printable(f"{type(exc).__name__}: {exc}", 500)
+        print(f"orientlab autograder: error: {why}", file=sys.stderr)
+        _write_error(Path(args.root), why)
         return 2
     print(f"score {results['score']:g} of {sum(t['max_score'] for t in results['tests']):g}; "
           f"{len(results['tests'])} exercises")
