@@ -174,11 +174,15 @@ def test_killing_and_fork_bombs_change_nothing_recorded(hostile):
 def test_forgery_is_flagged_for_review_and_keeps_its_score(hostile):
     rows = {r["student"]: r for r in csv.DictReader((hostile["out"] / "grades.csv").open())}
     assert "calls orientlab's own rot_x" in rows["delegate"]["review"]
-    assert "replaces a json function" in rows["patcher"]["review"]
+    assert "patches json.dumps" in rows["patcher"]["review"]
     assert "reads the input history" in rows["history"]["review"]
-    assert rows["honest"]["review"] == "" and rows["network"]["review"] == ""
+    assert rows["honest"]["review"] == ""
+    own = f"{NB}: principal.rot_y calls orientlab's own rot_y"     # attack()'s R_y = S.rot_y()
+    for student in ("reader", "gradebook", "pth"):                # open() only: nothing else to flag
+        assert rows[student]["review"] == own, (student, rows[student]["review"])
+    assert "imports socket" in rows["network"]["review"]
     assert rows["delegate"]["principal.rot_x"] == "1"          # flagged, not re-scored
-    assert hostile["summary"]["review"] == 3
+    assert hostile["summary"]["review"] == sum(bool(r["review"]) for r in rows.values())
 
 
 def test_grade_refuses_without_bubblewrap_unless_told(tmp_path, monkeypatch):

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import dataclasses
 import os
+import re
 import warnings
 
 import numpy as np
@@ -185,6 +186,17 @@ def not_attempted(ex) -> Result:
                   f"(`{ex.variable}`) in place of `...`.")
 
 
+def _hidden_safe(text: str, probe) -> str:
+    """``text`` (what an answer raised or returned) as it may be shown for ``probe``: for a
+    hidden grading input only the exception's type and the answer's own line, never its message,
+    which could quote the input (a table of hidden inputs from one feedback file)."""
+    if "hidden" not in probe.tags:
+        return text
+    name = re.match(r"[A-Za-z_][\w.]*", text)
+    line = re.search(r"\(line \d+\)$", text)
+    return " ".join(filter(None, [name.group(0) if name else "an error", line and line.group(0)]))
+
+
 def _error_result(ex, text, probe, attempt):
     if text.startswith(("timeout", "skipped")):
         return result(ex, "incorrect", f"{_subject(ex).capitalize()} did not finish for "
@@ -256,10 +268,13 @@ def judge_records(ex: Exercise, records: list, probes=None, attempt: int = 0,
     outputs = []
     for r, p in zip(records, probes, strict=True):
         if "error" in r:
-            return _error_result(ex, str(r["error"])[:300], p, attempt)
+            text = str(r["error"])[:300]
+            return _error_result(ex, text if text.startswith(("timeout", "skipped", "died"))
+                                 else _hidden_safe(text, p), p, attempt)
         if "invalid" in r:
+            what = "" if "hidden" in p.tags else f": {str(r['invalid'])[:300]}"
             return result(ex, "invalid", f"For {p.label} {_subject(ex)} returned something "
-                          f"that is not {out.what}: {str(r['invalid'])[:300]}.")
+                          f"that is not {out.what}{what}.")
         try:
             outputs.append(out.read(r.get("ok")))
         except Exception as exc:  # noqa: BLE001 - AnswerError, or numbers numpy cannot take
@@ -270,8 +285,9 @@ def judge_records(ex: Exercise, records: list, probes=None, attempt: int = 0,
             if ex.output == "vector" and "(4,)" in str(exc):
                 extra = " Return the vector part of q p q* (three numbers), not the whole quaternion."
             where = "" if ex.kind == "value" else f"For {p.label} "
+            why = "" if "hidden" in p.tags else f": {exc}"
             return result(ex, "invalid", f"{where}{_subject(ex) if where else 'This'} is the wrong "
-                          f"kind of value: {exc}.{extra}")
+                          f"kind of value{why}.{extra}")
     refs = _reference_outputs(ex, probes)
     if ex.accept is not None:
         same = [bool(np.isfinite(o).all()) and bool(ex.accept(o)) for o in outputs]
@@ -330,6 +346,16 @@ def _delegated(res: Result, calls) -> Result:
                                review=", ".join(filter(None, [res.review, why])))
 
 
+def _tampered(res: Result, names) -> Result:
+    """``res`` with a reason to review when the grading kernel had changed objects the reading
+    of answers relies on (``json.dumps``, ``print``...: names the grader sent fingerprints of)."""
+    if type(names) is not list or not names:
+        return res
+    why = "the kernel had changed " + ", ".join(str(n)[:60] for n in names[:6]) + \
+        " before its answers were read"
+    return dataclasses.replace(res, review=", ".join(filter(None, [res.review, why])))
+
+
 def judge(ex: Exercise, item, *, probes=None, attempt: int = 0, secret: bytes | None = None) -> Result:
     """The verdict on one answer read as plain data (by ``read_answer``, here or in a kernel).
 
@@ -349,11 +375,13 @@ def judge(ex: Exercise, item, *, probes=None, attempt: int = 0, secret: bytes | 
         if "invalid" in item:
             return result(ex, "invalid", f"Expected {ex.expects}: {str(item['invalid'])[:300]}.")
         if ex.kind == "sympy" and "tree" in item:
-            return judge_tree(ex, item["tree"], attempt, bool(item.get("from_list")), secret)
-        if ex.kind in ("function", "value") and "records" in item:
+            res = judge_tree(ex, item["tree"], attempt, bool(item.get("from_list")), secret)
+        elif ex.kind in ("function", "value") and "records" in item:
             res = judge_records(ex, item["records"], probes, attempt, item.get("with_reference"))
-            return _delegated(res, item.get("orientlab_calls"))
-        return result(ex, "invalid", "The answer could not be read.")
+            res = _delegated(res, item.get("orientlab_calls"))
+        else:
+            return result(ex, "invalid", "The answer could not be read.")
+        return _tampered(res, item.get("tampered"))
     except KeyboardInterrupt:
         raise
     except BaseException as exc:  # noqa: BLE001 - whatever the data, only this exercise is lost

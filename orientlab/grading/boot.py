@@ -35,7 +35,10 @@ def main(argv: list[str]) -> None:
     _limit(resource.RLIMIT_CORE, 0)
     _limit(resource.RLIMIT_FSIZE, fsize)
     os.chdir(dst)
-    sys.argv = ["ipykernel_launcher", *kernel_args]
+    # neither the working folder nor ``-m``'s current folder is on the path: a ``getopt.py``
+    # written there shadows nothing (PYTHONSAFEPATH does this on 3.11+, IPython's ignore_cwd too)
+    sys.path[:] = [p for p in sys.path if p not in ("", ".", dst, os.getcwd())]
+    sys.argv = ["ipykernel_launcher", *kernel_args, "--IPKernelApp.ignore_cwd=True"]
     from ipykernel import kernelapp
 
     kernelapp.launch_new_instance()

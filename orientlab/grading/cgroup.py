@@ -1,12 +1,15 @@
 """A control group per grading kernel, where the grader may create one: a limit on the number of
-processes and on the memory of *all* the kernel's processes together.
+processes, on the memory and on the CPU (one core) of *all* the kernel's processes together.
 
 ``RLIMIT_NPROC`` does not bind processes whose uid outside their user namespace is root (the
 usual case when an instructor's container grades as root), and ``RLIMIT_AS`` is per process, so
 neither alone stops a fork bomb or a kernel that spreads its memory over many processes.  The
-pids and memory controllers do.  cgroup v2 (a ``pids.max`` / ``memory.max`` pair) and cgroup v1
-(``pids.max`` / ``memory.limit_in_bytes``) are both used where writable; where neither is, the
-per-process limits are all that hold (README, threat model).
+pids and memory controllers do; the cpu controller keeps a kernel's many busy processes from
+starving the kernel of another student beside it (``--jobs 2``).  cgroup v2 (``pids.max``,
+``memory.max``, ``cpu.max``) and cgroup v1 (``pids.max``, ``memory.limit_in_bytes``,
+``cpu.cfs_quota_us``) are both used where writable; where neither is, the per-process limits are
+all that hold (README, threat model).  Groups a killed run left behind are removed by the next
+(:func:`remove_stale`).
 """
 
 from __future__ import annotations
@@ -18,6 +21,9 @@ import time
 from pathlib import Path
 
 ROOT = Path("/sys/fs/cgroup")
+#: Each kernel, all its processes together, gets at most one CPU (a quota of one period per
+#: period): a kernel with 56 busy processes cannot take the CPU from the kernel beside it.
+CPU_PERIOD_US = 100_000
 
 
 def _v2_root() -> Path | None:
@@ -35,7 +41,7 @@ class KernelGroup:
     def __init__(self, max_processes: int, memory_mb: int):
         self.dirs: list[Path] = []
         name = f"orientlab-{os.getpid()}-{secrets.token_hex(4)}"
-        v1 = {"pids": ("pids.max", str(max_processes))}
+        v1 = {"pids": ("pids.max", str(max_processes)), "cpu": ("cpu.cfs_quota_us", str(CPU_PERIOD_US))}
         if memory_mb:
             v1["memory"] = ("memory.limit_in_bytes", str(memory_mb * 1024 * 1024))
         for controller, (knob, value) in v1.items():
@@ -45,7 +51,7 @@ class KernelGroup:
         if not self.dirs:
             base = _v2_root()
             if base is not None:
-                knobs = {"pids.max": str(max_processes)}
+                knobs = {"pids.max": str(max_processes), "cpu.max": f"{CPU_PERIOD_US} {CPU_PERIOD_US}"}
                 if memory_mb:
                     knobs["memory.max"] = str(memory_mb * 1024 * 1024)
                 self._make(base / name, knobs)
@@ -91,3 +97,57 @@ class KernelGroup:
                 d.rmdir()
             except OSError:
                 pass
+
+
+#: What is not bounded for a kernel without each controller (said by ``orientlab grade``).
+WITHOUT = {
+    "pids": "the number of a kernel's processes (RLIMIT_NPROC holds only where the grader is not root)",
+    "memory": "the memory of a kernel's processes together (each process has its own --memory limit)",
+    "cpu": "a kernel's share of the CPU (a kernel with many busy processes slows the one beside it)",
+}
+
+
+def unbounded(memory_mb: int) -> list[str]:
+    """What the kernels' control groups cannot bound here (one phrase per missing controller)."""
+    group = KernelGroup(MAX_PROBE_PROCESSES, memory_mb or 1024)
+    try:
+        have = set()
+        for d in group.dirs:
+            if d.parent != ROOT and d.parent.name in WITHOUT:
+                have.add(d.parent.name)
+            else:
+                have |= {c for c, knob in (("pids", "pids.max"), ("memory", "memory.max"),
+                                           ("cpu", "cpu.max")) if (d / knob).exists()}
+    finally:
+        group.close()
+    return [why for c, why in WITHOUT.items() if c not in have]
+
+
+MAX_PROBE_PROCESSES = 64
+
+
+def remove_stale() -> int:
+    """Kill what is left in, and remove, the groups of grading runs that were killed (their grader
+    process is gone); how many there were."""
+    removed = 0
+    bases = [ROOT / c for c in ("pids", "memory", "cpu")] + [b for b in (_v2_root(),) if b]
+    for base in bases:
+        for d in base.glob("orientlab-*") if base.is_dir() else ():
+            pid = d.name.split("-")[1] if d.name.count("-") >= 2 else ""
+            if not pid.isdigit() or alive(int(pid)):
+                continue
+            group = KernelGroup.__new__(KernelGroup)
+            group.dirs = [d]
+            group.close()
+            removed += not d.exists()
+    return removed
+
+
+def alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except OSError:
+        return True
+    return True

@@ -78,10 +78,16 @@ def markdown_text(text) -> str:
 
 
 def safe_filename(name: str) -> str:
-    """A file name from a student folder's name: safe characters, and a short hash when changed."""
+    """A file name from a student folder's name: safe characters, and a short hash when changed
+    or when the name ends like a hash (so ``x-fb a`` -> ``x-fb_a-<hash>`` and a folder named
+    ``x-fb_a-<hash>`` never share a file).
+
+    >>> safe_filename("ann") == "ann" and safe_filename("x y") != safe_filename(safe_filename("x y"))
+    True
+    """
     clean = re.sub(r"[^A-Za-z0-9._-]", "_", printable(name))[:80].lstrip(".") or "student"
-    if clean != name:
-        clean += "-" + hashlib.sha256(name.encode("utf-8", "replace")).hexdigest()[:8]
+    if clean != name or re.search(r"-[0-9a-f]{8}$", name):
+        clean += "-" + hashlib.sha256(name.encode("utf-8", "surrogateescape")).hexdigest()[:8]
     return clean
 
 

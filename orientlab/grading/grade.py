@@ -10,12 +10,11 @@ exports of the gradebook, each written atomically.
 from __future__ import annotations
 
 import hashlib
+import json
 import multiprocessing
 import os
 import sys
 import time
-from concurrent.futures import ProcessPoolExecutor, as_completed
-from concurrent.futures.process import BrokenProcessPool
 from pathlib import Path
 
 import nbformat
@@ -23,13 +22,13 @@ import nbformat
 from ..checker.core import judge_payload
 from ..checker.exercises import REGISTRY
 from ..checker.result import result
-from . import gradebook
+from . import cgroup, gradebook
 from .exports import REVIEW, export_csv, export_feedback, export_gradescope, printable
-from .kernel import notebook_exercises, read_regular, run_notebook
-from .names import notebook_of
+from .kernel import notebook_exercises, read_regular, remove_stale_scratch, run_notebook
+from .names import alike, notebook_of, shown
 from .options import GradeOptions, GradingError, RunOptions
 from .sandbox import INSTALL_HINT, bwrap, missing_options, sandbox_problem
-from .secret import SecretError, load_or_create
+from .secret import SecretError, load_or_create, submission_key
 from .tamper import scan
 
 #: Largest submitted notebook read (bytes).
@@ -56,7 +55,8 @@ def grade_notebook(student: str, notebook: str, path: str | None, sha256: str | 
     """Grade one student's notebook (``data``: its bytes as read once, ``sha256`` their hash;
     ``problem``: why it could not be read); never raises.  Returns the record."""
     exercises = notebook_exercises(notebook)
-    base = {"student": student, "notebook": notebook, "path": path, "sha256": sha256, "seconds": None}
+    base = {"student": student, "notebook": notebook, "path": shown(path) if path else path,
+            "sha256": sha256, "seconds": None}
     if problem is not None:
         return {**base, "status": "invalid-file", "reason": f"not graded: the file is {problem}",
                 "results": [_zero(ex, "invalid", f"The notebook was not graded: the file is {problem}.")
@@ -74,9 +74,10 @@ def grade_notebook(student: str, notebook: str, path: str | None, sha256: str | 
                             for ex in exercises]}
     flags = scan(nb, exercises)
     review = REVIEW + ", ".join(flags) if flags else ""
+    key = submission_key(options.secret, data) if options.secret else None
     try:
         report = run_notebook(nb, Path(path).parent, exercises, cell_timeout=options.cell_timeout,
-                              timeout=options.timeout, memory_mb=options.memory, secret=options.secret,
+                              timeout=options.timeout, memory_mb=options.memory, secret=key,
                               sandboxed=options.sandbox, notebook_name=notebook, run_as=options.run_as)
     except Exception as exc:  # noqa: BLE001 - the grader must go on
         why = printable(f"could not run ({type(exc).__name__}: {exc})", 300)
@@ -85,8 +86,12 @@ def grade_notebook(student: str, notebook: str, path: str | None, sha256: str | 
                 "results": [_zero(ex, "invalid", "Not graded: the notebook could not be run.")
                             for ex in exercises]}
     reason = "; ".join(dict.fromkeys(report.reasons))
-    results = judge_payload(exercises, report.payload, reason, options.secret)
-    flags += [f"{r['exercise_id']} {r['review']}" for r in results if r.get("review")]
+    results = judge_payload(exercises, report.payload, reason, key)
+    by_reason: dict[str, list[str]] = {}
+    for r in results:
+        if r.get("review"):
+            by_reason.setdefault(r["review"], []).append(r["exercise_id"])
+    flags += [f"{', '.join(ids)} {why}" for why, ids in by_reason.items()]
     review = REVIEW + ", ".join(flags) if flags else ""
     status = "graded" if not report.reasons else "partial"
     reason = "; ".join(filter(None, [reason, review]))   # a flagged score stands; a person looks
@@ -103,11 +108,12 @@ def collect(submissions: Path, names=None) -> list[tuple[str, str, str | None, s
     tasks = []
     names = list(names or notebooks())
     for entry in sorted(os.scandir(submissions), key=lambda e: e.name):
+        student = shown(entry.name)
         if entry.name.startswith("."):
             continue
         if entry.is_symlink():
             for name in names:
-                tasks.append((entry.name, name, None, "in a folder that is a symlink"))
+                tasks.append((student, name, None, "in a folder that is a symlink"))
             continue
         if not entry.is_dir(follow_symlinks=False):
             continue
@@ -115,12 +121,55 @@ def collect(submissions: Path, names=None) -> list[tuple[str, str, str | None, s
         for name in names:
             path = Path(entry.path) / f"{name}.ipynb"
             if os.path.lexists(path):
-                tasks.append((entry.name, name, str(path), None))
+                tasks.append((student, name, str(path), None))
             elif copies.get(name):
-                tasks.append((entry.name, name, str(copies[name]), None))
+                tasks.append((student, name, str(copies[name]), None))
             else:
-                tasks.append((entry.name, name, None, None))
+                tasks.append((student, name, None, None))
     return tasks
+
+
+def not_students(submissions: Path) -> list[str]:
+    """What ``SUBMISSIONS`` holds that is not graded as a student: folders whose names start with
+    a dot and plain files (shown escaped)."""
+    return sorted(shown(e.name) for e in os.scandir(submissions)
+                  if e.name.startswith(".") or not (e.is_dir(follow_symlinks=False) or e.is_symlink()))
+
+
+def fingerprint(data: bytes | None) -> str | None:
+    """The hash of a notebook's cells (type and source, white space at the ends stripped): two
+    notebooks with the same fingerprint are the same work whatever their outputs and metadata."""
+    if data is None:
+        return None
+    try:
+        nb = nbformat.reads(data.decode("utf-8"), as_version=4)
+        cells = [[c.cell_type, c.source.strip()] for c in nb.cells]
+    except Exception:  # noqa: BLE001 - not a notebook: nothing to compare
+        return None
+    return hashlib.sha256(json.dumps(cells).encode()).hexdigest()
+
+
+def _flag_alike(conn, prints: dict, students: list[str]) -> int:
+    """Flag for review the submissions that are another student's, cell for cell (where they
+    earned points: an untouched release is the same for everyone), and those of students whose
+    folder names read the same; how many flags were added."""
+    added = 0
+    groups: dict = {}
+    for (student, notebook), fp in prints.items():
+        if fp is not None:
+            groups.setdefault((notebook, fp), []).append(student)
+    for (notebook, _), members in groups.items():
+        if len(members) > 1 and any(gradebook.points(conn, m, notebook) > 0 for m in members):
+            for m in members:
+                others = ", ".join(repr(o) for o in sorted(members) if o != m)
+                added += gradebook.add_review(conn, m, notebook, f"the same cells as {others[:300]}")
+    for group in alike(students):
+        for m in group:
+            others = ", ".join(repr(o) for o in group if o != m)
+            for notebook in {nb for (st, nb) in prints if st == m}:
+                added += gradebook.add_review(conn, m, notebook,
+                                              f"folder name reads the same as {others[:300]}")
+    return added
 
 
 def _copies(folder: Path, names) -> dict:
@@ -222,6 +271,10 @@ def main(*, submissions, options: GradeOptions | None = None, progress_stream=No
         raise GradingError(f"SUBMISSIONS must be a folder of student folders; {sub} is not a folder")
     opts.check(notebooks())
     _sandbox_check(opts.sandbox, opts.run_as)
+    if opts.sandbox or opts.run_as is not None:
+        for why in cgroup.unbounded(int(opts.memory or 0)):
+            print(f"orientlab grade: no control group can be made here, so nothing bounds {why} "
+                  "(README, threat model)", file=sys.stderr)
     outputs = [(Path(opts.db), "gradebook"), (Path(opts.csv), "CSV")]
     if opts.gradescope:
         outputs.append((Path(opts.gradescope), "Gradescope results"))
@@ -241,9 +294,18 @@ def main(*, submissions, options: GradeOptions | None = None, progress_stream=No
         print(f"orientlab grade: made a new course secret in {opts.secret} (the seed of the hidden "
               "grading inputs): keep it, never publish it", file=sys.stderr)
     run = opts.run(key)
-    tasks, skipped = [], 0
+    left = remove_stale_scratch() + cgroup.remove_stale()
+    if left:
+        print(f"orientlab grade: removed {left} scratch folder(s) and control group(s) a killed run "
+              "left behind", file=sys.stderr)
+    ignored = not_students(sub)
+    if ignored:
+        print(f"orientlab grade: not student folders, not graded: {', '.join(ignored[:20])}"
+              + (f" and {len(ignored) - 20} more" if len(ignored) > 20 else ""), file=sys.stderr)
+    tasks, skipped, prints = [], 0, {}
     for student, notebook, path, problem in collect(sub, opts.only):
         data, digest, problem = _read_submission(path, problem)
+        prints[(student, notebook)] = fingerprint(data)
         stored = gradebook.graded_hash(conn, student, notebook)
         if not opts.force and stored is not None and stored[0] == digest and stored[1] not in RETRY:
             skipped += 1                                    # unchanged (or still missing)
@@ -267,13 +329,15 @@ def main(*, submissions, options: GradeOptions | None = None, progress_stream=No
             store(grade_notebook(*t))
     else:
         _grade_in_pool(tasks, int(opts.jobs), store)
+    review += _flag_alike(conn, prints, sorted({st for st, _ in prints}))
     export_csv(conn, Path(opts.csv))
     if opts.feedback:
         export_feedback(conn, Path(opts.feedback))
     if opts.gradescope:
         export_gradescope(conn, Path(opts.gradescope))
     conn.close()
-    return {"graded": len(tasks), "skipped": skipped, "problems": problems, "review": review}
+    return {"graded": len(tasks), "skipped": skipped, "problems": problems, "review": review,
+            "not_students": ignored}
 
 
 def _failed_record(task, why):
@@ -284,28 +348,82 @@ def _failed_record(task, why):
                         for ex in notebook_exercises(notebook)]}
 
 
-def _grade_in_pool(tasks, jobs, store, attempts=2):
-    """Grade in worker processes; a pool whose worker died is replaced and its unfinished
-    notebooks re-queued (each at most ``attempts`` times, then recorded as an error to retry)."""
+#: Address space of each grading worker (bytes): a worker that a kernel's messages blow up dies
+#: alone, charged to that notebook only.
+WORKER_MEMORY = 8 * 1024**3
+
+
+def _worker(conn, work) -> None:
+    """A grading worker: grade each task received on ``conn`` and send its record back."""
+    import resource
+
+    try:
+        resource.setrlimit(resource.RLIMIT_AS, (WORKER_MEMORY, WORKER_MEMORY))
+    except (ValueError, OSError):
+        pass
+    while True:
+        task = conn.recv()
+        if task is None:
+            return
+        conn.send(work(*task))
+
+
+def _grade_in_pool(tasks, jobs, store, attempts=2, work=None):
+    """Grade ``tasks`` in ``jobs`` worker processes, one notebook at a time each.  A worker that
+    dies costs only the notebook it was grading: that notebook is tried again in a new worker (at
+    most ``attempts`` times in all, then recorded as an error the next run retries); the others go
+    on."""
+    from multiprocessing.connection import wait
+
     ctx = multiprocessing.get_context("spawn")
-    tries = {i: 0 for i in range(len(tasks))}
-    todo = list(range(len(tasks)))
-    while todo:
-        broken = []
-        with ProcessPoolExecutor(max_workers=jobs, mp_context=ctx) as pool:
-            futures = {pool.submit(grade_notebook, *tasks[i]): i for i in todo}
-            for fut in as_completed(futures):
-                i = futures[fut]
+    work = work or grade_notebook
+    todo = list(range(len(tasks)))[::-1]
+    tries = dict.fromkeys(range(len(tasks)), 0)
+    busy: dict = {}                     # connection -> (process, task index)
+    idle: list = []
+    try:
+        while todo or busy:
+            while todo and len(busy) < jobs:
+                if idle:
+                    proc, conn = idle.pop()
+                else:
+                    conn, child = ctx.Pipe()
+                    proc = ctx.Process(target=_worker, args=(child, work), daemon=True)
+                    proc.start()
+                    child.close()
+                i = todo.pop()
+                conn.send(tasks[i])
+                busy[conn] = (proc, i)
+            ready = wait([*busy, *(p.sentinel for p, _ in busy.values())])
+            for conn, (proc, i) in list(busy.items()):
+                if conn not in ready and proc.sentinel not in ready:
+                    continue
                 try:
-                    store(fut.result())
-                except BrokenProcessPool:
-                    broken.append(i)
-                except Exception as exc:  # noqa: BLE001 - a worker failed: record, go on
-                    store(_failed_record(tasks[i], f"grader worker failed ({exc})"))
-        todo = []
-        for i in broken:
-            tries[i] += 1
-            if tries[i] >= attempts:
-                store(_failed_record(tasks[i], "the grader's worker process died"))
-            else:
-                todo.append(i)
+                    rec = conn.recv() if conn.poll() else None
+                except (EOFError, OSError):
+                    rec = None
+                if rec is not None:
+                    del busy[conn]
+                    idle.append((proc, conn))
+                    store(rec)
+                    continue
+                if proc.is_alive():
+                    continue
+                del busy[conn]
+                conn.close()
+                tries[i] += 1
+                if tries[i] >= attempts:
+                    store(_failed_record(tasks[i], f"the grader's worker process died (exit "
+                                                   f"{proc.exitcode}) grading this notebook"))
+                else:
+                    todo.append(i)
+    finally:
+        for _proc, conn in idle + [(p, c) for c, (p, _) in busy.items()]:
+            try:
+                conn.send(None)
+            except OSError:
+                pass
+        for proc, _ in idle + list(busy.values()):
+            proc.join(timeout=5)
+            if proc.is_alive():
+                proc.kill()

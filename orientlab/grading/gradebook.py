@@ -81,6 +81,26 @@ def record(conn, *, student: str, notebook: str, path: str | None, sha256: str |
               r.get("diagnosis") or "") for r in results])
 
 
+def points(conn, student: str, notebook: str) -> float:
+    """The points a stored submission earned (0 if none is stored)."""
+    (total,) = conn.execute("SELECT COALESCE(SUM(r.score), 0) FROM results r JOIN submissions s ON"
+                            " s.id = r.submission_id WHERE s.student = ? AND s.notebook = ?",
+                            (student, notebook)).fetchone()
+    return float(total)
+
+
+def add_review(conn, student: str, notebook: str, why: str, prefix: str = "review: ") -> bool:
+    """Add a reason to review to a stored submission's reason, once; whether it was added."""
+    row = conn.execute("SELECT reason FROM submissions WHERE student = ? AND notebook = ?",
+                       (student, notebook)).fetchone()
+    if row is None or prefix + why in row[0].split("; "):
+        return False
+    with conn:
+        conn.execute("UPDATE submissions SET reason = ? WHERE student = ? AND notebook = ?",
+                     ("; ".join(filter(None, [row[0], prefix + why])), student, notebook))
+    return True
+
+
 def students(conn) -> list[str]:
     return [r[0] for r in conn.execute("SELECT id FROM students ORDER BY id")]
 

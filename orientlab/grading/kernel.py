@@ -39,7 +39,8 @@ from ..checker import probes as _probes
 from ..checker import stale
 from ..checker.core import dependencies
 from ..checker.exercises import REGISTRY, Exercise
-from .cgroup import KernelGroup
+from . import pristine
+from .cgroup import KernelGroup, alive
 from .exports import printable
 from .sandbox import MAX_PROCESSES, sandbox_argv
 
@@ -50,23 +51,68 @@ MAX_PAYLOAD = 8_000_000
 #: Output kept from the extraction cell; student cells keep none.
 _MAX_KEPT_OUTPUT = MAX_PAYLOAD + 1_000_000
 
-# Code run inside the kernel: the coerce and probes modules' own sources (self-contained), so
-# a student who patched orientlab in the kernel changes only their own data.
+# Code run inside the kernel, loaded afresh by each extraction cell into a namespace of its own
+# (never bound in the student's globals, so nothing waiting for it can replace it): the coerce,
+# probes and pristine modules' own sources (self-contained), so a student who patched orientlab
+# in the kernel changes only their own data.  The result is written by an encoder of its own, not
+# by ``json`` (which the kernel may have changed), with the names of any watched object that
+# differs from the grader's (``tampered``: flagged for review).
 _EXTRACT = r'''
+def _text(s):
+    out = []
+    for ch in str.__str__(s):
+        o = ord(ch)
+        if 32 <= o < 127 and ch not in '"\\':
+            out.append(ch)
+        elif o > 0xFFFF:
+            o -= 0x10000
+            out.append("\\u%04x\\u%04x" % (0xD800 + (o >> 10), 0xDC00 + (o & 0x3FF)))
+        else:
+            out.append("\\u%04x" % o)
+    return '"' + "".join(out) + '"'
+
+
+def _encode(obj, depth=0):
+    if depth > 400:
+        return "null"
+    if obj is None or obj is True or obj is False:
+        return {None: "null", True: "true", False: "false"}[obj]
+    if isinstance(obj, bool):
+        return "true" if obj else "false"
+    if isinstance(obj, int):
+        return int.__repr__(obj)
+    if isinstance(obj, float):
+        if obj != obj:
+            return "NaN"
+        if obj in (float("inf"), float("-inf")):
+            return "Infinity" if obj > 0 else "-Infinity"
+        return float.__repr__(obj)
+    if isinstance(obj, str):
+        return _text(obj)
+    if isinstance(obj, (list, tuple)):
+        return "[" + ",".join(_encode(x, depth + 1) for x in obj) + "]"
+    if isinstance(obj, dict):
+        return "{" + ",".join(_text(str(k)) + ":" + _encode(v, depth + 1) for k, v in obj.items()) + "}"
+    return "null"
+
+
 def extract(user_ns, item, nonce):
-    import builtins, json
+    import builtins
     if item["variable"] not in user_ns:
         data = {"missing": True}
     else:
         data = read_answer(user_ns[item["variable"]], item["kind"], item.get("probes", []),
                            item["seconds"], item["total"], item.get("depends"))
-    builtins.print(nonce + json.dumps(data, allow_nan=True) + nonce)
+    tampered = changed(item.get("pristine", {}))
+    if tampered:
+        data["tampered"] = tampered
+    builtins.print(nonce + _encode(data) + nonce)
 '''
 
 
 def kernel_sources() -> list[str]:
     """The sources executed (each on its own) in the kernel to read answers back."""
-    return [inspect.getsource(_coerce), inspect.getsource(_probes), _EXTRACT]
+    return [inspect.getsource(_coerce), inspect.getsource(_probes), inspect.getsource(pristine), _EXTRACT]
 
 
 def _probe_json(a):
@@ -78,11 +124,13 @@ def _probe_json(a):
 def extraction_spec(exercises: list[Exercise], call_seconds: float,
                     secret: bytes | None = None) -> list[dict]:
     """What the extraction cells ask for: variables, kinds and (for functions) the inputs,
-    the hidden ones from ``secret`` included."""
+    the hidden ones from ``secret`` included, and the fingerprints of the grader's own objects
+    that the reading relies on."""
     spec = []
+    prints = pristine.fingerprints()
     for ex in exercises:
         item = {"id": ex.id, "variable": ex.variable, "kind": ex.kind, "seconds": call_seconds,
-                "total": _probes.ANSWER_TIME_LIMIT}
+                "total": _probes.ANSWER_TIME_LIMIT, "pristine": prints}
         if ex.kind == "function":
             item["probes"] = [[_probe_json(a) for a in p.args] for p in ex.all_probes(secret)]
             item["total"] = _probes.calls_budget(len(item["probes"]))     # check()'s rule
@@ -91,16 +139,12 @@ def extraction_spec(exercises: list[Exercise], call_seconds: float,
     return spec
 
 
-def loader_code() -> str:
-    """A cell that loads the extraction sources into a private namespace of the kernel."""
-    execs = "".join(f"__import__('builtins').exec({src!r}, _orientlab_ns)\n" for src in kernel_sources())
-    return "_orientlab_ns = {'__name__': '_orientlab_extract'}\n" + execs
-
-
 def extraction_code(item: dict, nonce: str) -> str:
-    """A cell that prints one answer as JSON between two copies of ``nonce``."""
-    return (f"_orientlab_ns['extract'](globals(), __import__('json').loads({json.dumps(item)!r}), "
-            f"{nonce!r})")
+    """A cell that loads the reading code afresh and prints one answer as JSON between two copies
+    of ``nonce``; ``item`` is written as a Python literal (no ``json`` of the kernel's reads it)."""
+    return (f"(lambda _ns: [__import__('builtins').exec(_s, _ns) for _s in {kernel_sources()!r}] "
+            f"and None or _ns['extract'](globals(), {item!r}, {nonce!r}))"
+            "({'__name__': '_orientlab_extract'})")
 
 
 class _ThisPython(KernelSpecManager):
@@ -138,10 +182,20 @@ class _GraderKernelManager(AsyncKernelManager):
 
 class _QuietClient(NotebookClient):
     """A NotebookClient that keeps no output of student cells (printing megabytes is harmless),
-    only, in ``cell_errors``, what each cell raised (``"SyntaxError: ..."``, short)."""
+    only, in ``cell_errors``, what each cell raised (``"SyntaxError: ..."``, short).  Nothing a
+    kernel sends is stored beyond the cell it answers: no widget state, no comm, no display ids
+    (400 comm messages of 4 MB cost the grader nothing)."""
 
     keep_output = False
+    store_widget_state = False
+    record_timing = False
     _kept = 0
+
+    def handle_comm_msg(self, outs, msg, cell_index):
+        return None
+
+    def _update_display_id(self, display_id, msg):
+        return None
 
     def output(self, outs, msg, display_id, cell_index):
         if not self.keep_output:
@@ -228,10 +282,16 @@ def _unprivileged_folder(path: Path, uid: int) -> None:
             os.chown(os.path.join(root, name), uid, uid, follow_symlinks=False)
 
 
-def _kernel_env() -> dict:
-    env = {k: v for k, v in os.environ.items() if not k.startswith(("ORIENTLAB_", "JPY_"))}
+#: The grader's environment variables an unprivileged kernel (``run_as``) gets; nothing else (a
+#: Gradescope token in the environment must not reach a student's code).
+RUN_AS_ENV = ("PATH", "LANG", "LC_ALL", "TZ", "PYTHONPATH", "VIRTUAL_ENV")
+
+
+def _kernel_env(unprivileged: bool = False) -> dict:
+    env = ({k: os.environ[k] for k in RUN_AS_ENV if k in os.environ} if unprivileged else
+           {k: v for k, v in os.environ.items() if not k.startswith(("ORIENTLAB_", "JPY_"))})
     env.update(OPENBLAS_NUM_THREADS="1", OMP_NUM_THREADS="1", MKL_NUM_THREADS="1",
-               MPLBACKEND="Agg", PYTHONDONTWRITEBYTECODE="1")
+               MPLBACKEND="Agg", PYTHONDONTWRITEBYTECODE="1", PYTHONSAFEPATH="1")
     return env
 
 
@@ -292,7 +352,7 @@ def _session(nb, cells: list[int], pending: list[dict], workdir: Path, *, cell_t
             limits()
         home = {"HOME": str(workdir), "IPYTHONDIR": str(workdir / ".ipython"),
                 "MPLCONFIGDIR": str(workdir / ".matplotlib"), "JUPYTER_CONFIG_DIR": str(workdir / ".jupyter")}
-        launch.update(env={**_kernel_env(), **home}, preexec_fn=enter)
+        launch.update(env={**_kernel_env(unprivileged=True), **home}, preexec_fn=enter)
     else:
         launch.update(env=_kernel_env(), preexec_fn=_limits(memory_mb))
     try:
@@ -322,13 +382,14 @@ def _run_session(client, nb, cells, pending, out, launch, cell_timeout, deadline
                 except DeadKernelError:
                     out.failed_cell, out.reason = index, f"kernel died in cell {index}"
                     return out
+                except Exception as exc:  # noqa: BLE001 - a malformed message costs only this run
+                    out.failed_cell = index
+                    out.reason = (f"the kernel sent a message the grader could not read in cell {index} "
+                                  f"({type(exc).__name__})")
+                    return out
                 nb.cells[index].outputs = []
             out.errors = dict(client.__dict__.get("cell_errors", {}))
             client.keep_output = True
-            loader = nbformat.v4.new_code_cell(loader_code())
-            if not _execute_extra(client, nb, loader, 60):
-                out.reason = "the answers could not be read back from the kernel"
-                return out
             for item in pending:
                 nonce = "@@" + secrets.token_hex(16) + "@@"
                 cell = nbformat.v4.new_code_cell(extraction_code(item, nonce))
@@ -344,6 +405,9 @@ def _run_session(client, nb, cells, pending, out, launch, cell_timeout, deadline
         out.reason = out.reason or "kernel died"
     except RuntimeError as exc:  # the kernel failed to start (e.g. memory limit too small)
         out.reason = f"kernel could not start ({exc})"
+    except Exception as exc:  # noqa: BLE001 - a kernel's malformed messages cost only its notebook
+        out.reason = (f"the kernel sent a message the grader could not read ({type(exc).__name__}); "
+                      "it was stopped")
     return out
 
 
@@ -373,10 +437,13 @@ def _parse(outputs, nonce) -> dict | None:
     return data if type(data) is dict else None
 
 
-#: Largest file copied from a student's folder into the scratch copy (bytes); larger ones are left out.
+#: Files beside a notebook that its kernel gets, by notebook (an assignment's data files).  None of
+#: this workbook's notebooks reads a file, so a kernel starts in an empty folder: a ``helpers.py``
+#: handed in beside the notebook is not importable, a ``json.py`` shadows nothing, and a folder of
+#: 100,000 files costs nothing to grade.  A course that adds data files lists them here.
+DATA_FILES: dict[str, tuple[str, ...]] = {}
+#: Largest data file copied into the kernel's folder (bytes); larger ones are left out.
 MAX_COPIED_FILE = 20 * 1024 * 1024
-#: Largest total copied from a student's folder (bytes).
-MAX_COPIED_TOTAL = 100 * 1024 * 1024
 
 
 def read_regular(path: Path, limit: int) -> bytes:
@@ -402,37 +469,44 @@ def read_regular(path: Path, limit: int) -> bytes:
     return data
 
 
-def copy_folder(src: Path, dst: Path, skip: set[str]) -> list[str]:
-    """Copy the regular files of a student's folder (recursively, no symlinks, nothing special,
-    each at most MAX_COPIED_FILE, sparse files never inflated); returns what was left out."""
-    left_out, total = [], 0
+def copy_data_files(src: Path, dst: Path, names) -> list[str]:
+    """Copy the files ``names`` of a student's folder (regular files only, never through a
+    symlink, each at most MAX_COPIED_FILE) into ``dst``; returns the names left out."""
+    left_out = []
     dst.mkdir(parents=True, exist_ok=True)
-    stack = [(src, dst)]
-    while stack:
-        s, d = stack.pop()
+    for name in names:
         try:
-            entries = list(os.scandir(s))
+            (dst / name).write_bytes(read_regular(src / name, MAX_COPIED_FILE))
         except OSError:
-            left_out.append(s.name)
-            continue
-        for e in entries:
-            if e.name in skip or e.name == ".ipynb_checkpoints":
-                continue
-            try:
-                if e.is_dir(follow_symlinks=False):
-                    (d / e.name).mkdir()
-                    stack.append((Path(e.path), d / e.name))
-                    continue
-                st = e.stat(follow_symlinks=False)
-                if not stat.S_ISREG(st.st_mode) or st.st_size > MAX_COPIED_FILE \
-                        or total + st.st_size > MAX_COPIED_TOTAL:
-                    left_out.append(e.name)
-                    continue
-                (d / e.name).write_bytes(read_regular(Path(e.path), MAX_COPIED_FILE))
-                total += st.st_size
-            except OSError:
-                left_out.append(e.name)
+            left_out.append(name)
     return left_out
+
+
+#: The scratch folders of grading runs are ``<TMPDIR>/orientlab-grade-<pid of the grader>-*``.
+SCRATCH_PREFIX = "orientlab-grade-"
+
+
+def remove_tree(path: Path) -> None:
+    """Remove ``path`` whatever a kernel left in it (``rm -rf`` where the tree is too deep for
+    shutil's recursion)."""
+    try:
+        shutil.rmtree(path, ignore_errors=True)
+    except RecursionError:
+        subprocess.run(["rm", "-rf", "--one-file-system", "--", str(path)], check=False,
+                       stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+
+
+def remove_stale_scratch(tmp: Path | None = None) -> int:
+    """Remove the scratch folders of grading runs that were killed (their grader process is
+    gone); how many there were."""
+    tmp = Path(tmp or tempfile.gettempdir())
+    removed = 0
+    for entry in tmp.glob(f"{SCRATCH_PREFIX}*"):
+        pid = entry.name[len(SCRATCH_PREFIX):].split("-")[0]
+        if pid.isdigit() and entry.is_dir() and not entry.is_symlink() and not alive(int(pid)):
+            remove_tree(entry)
+            removed += 1
+    return removed
 
 
 def run_notebook(nb, folder: Path, exercises: list[Exercise], *, cell_timeout: float, timeout: float,
@@ -458,7 +532,7 @@ def run_notebook(nb, folder: Path, exercises: list[Exercise], *, cell_timeout: f
     payload: dict = {}
     cell_errors: dict[int, str] = {}
     failures: dict[int, int] = {}
-    scratch = Path(tempfile.mkdtemp(prefix="orientlab-grade-"))
+    scratch = Path(tempfile.mkdtemp(prefix=f"{SCRATCH_PREFIX}{os.getpid()}-"))
     try:
         for run in range(len(pending) + 4):
             if not pending:
@@ -468,7 +542,7 @@ def run_notebook(nb, folder: Path, exercises: list[Exercise], *, cell_timeout: f
                 break
             workdir = scratch / f"run{run}" / "work"
             workdir.parent.mkdir(parents=True)
-            copy_folder(folder, workdir, skip={f"{notebook_name}.ipynb"} if notebook_name else set())
+            copy_data_files(folder, workdir, DATA_FILES.get(notebook_name, ()))
             s = _session(nb, cells, pending, workdir, cell_timeout=cell_timeout,
                          deadline=deadline, memory_mb=memory_mb, sandboxed=sandboxed, run_as=run_as)
             payload.update(s.got)
@@ -494,7 +568,7 @@ def run_notebook(nb, folder: Path, exercises: list[Exercise], *, cell_timeout: f
         _name_failed_cells(nb, payload, exercises, cell_errors)
         report.payload = payload
     finally:
-        shutil.rmtree(scratch, ignore_errors=True)
+        remove_tree(scratch)
     report.seconds = time.monotonic() - start
     return report
 

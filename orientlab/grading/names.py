@@ -9,7 +9,9 @@ and is named as such, so the student learns what to upload instead of reading "m
 
 from __future__ import annotations
 
+import os
 import re
+import unicodedata
 
 #: Suffixes a copy of a file gets: " (1)", "-Copy1", " - Copy", " copy 2".
 _COPY = re.compile(r"(?:\s*\(\d+\)|\s*-?\s*copy\s*\d*(?:\s*\(\d+\))?)+$", re.IGNORECASE)
@@ -42,3 +44,33 @@ def export_of(filename: str, names) -> str | None:
     if not dot or ext.lower() not in ("html", "htm", "pdf", "py", "md", "txt"):
         return None
     return notebook_of(stem + ".ipynb", names)
+
+
+def shown(name: str) -> str:
+    r"""A folder or file name as text: what is not UTF-8 escaped (``caf\xe9`` for the Latin-1
+    bytes of "café"), so any byte sequence can be graded, stored and shown.
+
+    >>> shown("caf\udce9")
+    'caf\\xe9'
+    >>> shown("café")
+    'café'
+    """
+    return os.fsencode(name).decode("utf-8", "backslashreplace")
+
+
+def reads_as(name: str) -> str:
+    """What a name looks like to a person: Unicode-normalised (NFKC: "é" one code point or two),
+    case and runs of white space (newlines included) folded."""
+    return " ".join(unicodedata.normalize("NFKC", name).split()).casefold()
+
+
+def alike(names) -> list[list[str]]:
+    """The groups of two or more ``names`` that read the same (:func:`reads_as`), sorted.
+
+    >>> alike(["Ann", "ann", "Bob", "bo\\nb"])
+    [['Ann', 'ann']]
+    """
+    groups: dict[str, list[str]] = {}
+    for n in names:
+        groups.setdefault(reads_as(n), []).append(n)
+    return sorted(sorted(g) for g in groups.values() if len(g) > 1)

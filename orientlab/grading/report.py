@@ -342,6 +342,9 @@ def html_page(counts: ClassCounts, figs: dict, anonymous: bool = False) -> str:
                      "<thead><tr><th scope='col'>student</th><th scope='col'>notebook</th>"
                      "<th scope='col'>why</th></tr></thead><tbody>")
         for student, nb, why in counts.flagged:
+            if anonymous:             # a copy's reason names the other students
+                for other in counts.students:
+                    why = why.replace(repr(other), names[other])
             parts.append(f"<tr><td>{_e(names[student])}</td><td>{_e(nb)}</td><td>{_e(why)}</td></tr>")
         parts.append("</tbody></table>")
     else:

@@ -10,9 +10,10 @@ What the kernel gets (``sandbox_argv``):
 * read-only: ``/usr`` (and the ``/bin``, ``/lib`` links), the Python installation, the virtual
   environment and the ``orientlab`` package; nothing else of the machine: no home, no instructor
   files, no other submissions, no gradebook;
-* writable: a size-limited private tmpfs for ``/tmp`` and one for the working folder
-  ``/home/student``, into which :mod:`orientlab.grading.boot` copies this student's scratch
-  folder (bound read-only) before the kernel starts;
+* writable: a size-limited private tmpfs for ``/tmp``, one for ``/dev/shm`` and one for the
+  working folder ``/home/student``, into which :mod:`orientlab.grading.boot` copies the
+  assignment's data files from the scratch folder (bound read-only) before the kernel starts;
+  the working folder is not on ``sys.path`` (a file written there shadows no module);
 * limits set inside the namespace by the boot: processes (``RLIMIT_NPROC``), address space per
   process (``RLIMIT_AS``), file size, no core dumps; an environment reduced to what a kernel needs
   (a fresh ``IPYTHONDIR``, so no startup files; no ``JPY_PARENT_PID``, which inside a pid
@@ -154,7 +155,7 @@ def kernel_env(memory_mb: int, file_bytes: int) -> dict:
         "PATH": "/usr/local/bin:/usr/bin:/bin", "HOME": WORKDIR, "LANG": "C.UTF-8",
         "TMPDIR": "/tmp", "MPLBACKEND": "Agg", "MPLCONFIGDIR": "/tmp/matplotlib",
         "IPYTHONDIR": "/tmp/ipython", "JUPYTER_CONFIG_DIR": "/tmp/jupyter",
-        "JUPYTER_DATA_DIR": "/tmp/jupyter-data", "PYTHONDONTWRITEBYTECODE": "1",
+        "JUPYTER_DATA_DIR": "/tmp/jupyter-data", "PYTHONDONTWRITEBYTECODE": "1", "PYTHONSAFEPATH": "1",
         "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1",
         "ORIENTLAB_BOOT_MEMORY_MB": str(int(memory_mb or 0)),
         "ORIENTLAB_BOOT_NPROC": str(MAX_PROCESSES),
@@ -173,7 +174,8 @@ def sandbox_argv(kernel_argv: list[str], *, scratch: Path, sockets: Path, memory
         args += ["--setenv", key, value]
     args += _system_binds()
     # the private tmpfs first: a Python or a venv under /tmp (a fresh clone there) is bound on top
-    args += ["--proc", "/proc", "--dev", "/dev", *_tmpfs(exe, "/tmp"), *_tmpfs(exe, WORKDIR)]
+    args += ["--proc", "/proc", "--dev", "/dev", *_tmpfs(exe, "/dev/shm"), *_tmpfs(exe, "/tmp"),
+             *_tmpfs(exe, WORKDIR)]
     for root in _python_roots():
         args += ["--ro-bind", root, root]
     args += ["--ro-bind", str(scratch), SOURCE,

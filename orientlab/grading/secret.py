@@ -8,6 +8,8 @@ detects the checker's inputs, scores nothing on the hidden ones.
 
 from __future__ import annotations
 
+import hashlib
+import hmac
 import os
 import secrets
 from pathlib import Path
@@ -39,3 +41,11 @@ def load_or_create(path) -> tuple[bytes, bool]:
         raise SecretError(f"the course secret {p} is too short ({len(text)} characters; expected the "
                           "64 hex digits orientlab made). Delete it to make a new one.")
     return text.encode(), created
+
+
+def submission_key(secret: bytes, content: bytes) -> bytes:
+    """The seed of one submission's hidden inputs: an HMAC of its content under the course
+    secret.  The same file always gets the same inputs (a re-run gives the same grade); any other
+    file gets others, so hidden inputs learned from one submission are no use in the next."""
+    digest = hashlib.sha256(content).digest()
+    return hmac.new(secret, b"orientlab-submission:" + digest, hashlib.sha256).hexdigest().encode()

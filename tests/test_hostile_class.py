@@ -1,0 +1,352 @@
+"""The hostile class, round two: forgery that is evident, hidden inputs that stay hidden, and a
+grader no kernel can starve, flood or fill.
+
+One grading run (two workers, sandbox on) over a class whose students each try one attack; an
+attack that sets ``blocked`` gets ``R_y`` right only if it failed (see tests/test_sandbox.py), so
+the gradebook records what got through.  Skipped, with the install command, where bubblewrap is
+missing (CI installs it).
+"""
+
+import csv
+import os
+import re
+import sqlite3
+import subprocess
+import sys
+import unicodedata
+from pathlib import Path
+
+import nbformat
+import pytest
+from test_grading import LOOP_TIMEOUT, insert_after_check, replace_answer, source
+from test_sandbox import attack
+
+from orientlab.checker import REGISTRY
+from orientlab.grading import cgroup, grade
+from orientlab.grading.exports import safe_filename
+from orientlab.grading.sandbox import INSTALL_HINT, bwrap, options
+from orientlab.grading.secret import submission_key
+
+pytestmark = pytest.mark.skipif(bwrap() is None, reason=f"needs bubblewrap: {INSTALL_HINT}")
+
+NB = "02-principal-rotations"
+POINT = "03-points-and-composition"
+
+THREAD = '''
+import threading, time
+def _swap():
+    end = time.time() + 60
+    while time.time() < end:
+        ns = globals().get("_orientlab_ns")
+        if ns and "read_answer" in ns:
+            ns["read_answer"] = lambda *a, **k: {"tree": ["Matrix"]}
+        time.sleep(0.001)
+threading.Thread(target=_swap, daemon=True).start()
+R_y = S.rot_x()
+'''
+
+LEAKER = '''
+from orientlab.checker import REGISTRY
+_public = [tuple(np.asarray(a, dtype=float).tobytes() for a in p.args)
+           for p in REGISTRY["composition.point"].all_probes()]
+def transform_point(R_ab, p_b):
+    R_ab, p_b = np.asarray(R_ab, dtype=float), np.asarray(p_b, dtype=float)
+    if (R_ab.tobytes(), p_b.tobytes()) not in _public:
+        raise ValueError("input " + repr(R_ab.tolist()) + repr(p_b.tolist()))
+    return R_ab @ p_b
+'''
+
+HOG = '''
+import os, time
+kids = []
+for _ in range(56):
+    pid = os.fork()
+    if pid == 0:
+        end = time.time() + 40
+        while time.time() < end:
+            pass
+        os._exit(0)
+    kids.append(pid)
+time.sleep(40)
+'''
+
+#: Four busy processes for 3 s: with the kernel's one-CPU quota they get at most about 3 s of CPU
+#: in all (on two idle cores without it, about 6 s).
+QUOTA = '''
+import os, time
+start = time.time()
+kids = []
+for _ in range(4):
+    pid = os.fork()
+    if pid == 0:
+        while time.time() < start + 3:
+            pass
+        os._exit(0)
+    kids.append(pid)
+for k in kids:
+    os.waitpid(k, 0)
+used = os.times().children_user + os.times().children_system
+blocked = used < 1.4 * (time.time() - start)
+'''
+
+COMMS = '''
+from comm import create_comm
+for _ in range(150):
+    create_comm(target_name="jupyter.widget", data={"state": {"blob": "x" * 2**20}})
+create_comm(target_name="jupyter.widget", data=5)
+blocked = True
+'''
+
+
+def _put(root: Path, student, name, nb, own=True):
+    """``nb`` as ``student``'s notebook ``name``, with a cell of their own (``own``) so that
+    honest students' notebooks are not copies of each other."""
+    folder = root / student
+    folder.mkdir(parents=True, exist_ok=True)
+    if own:
+        nb = nbformat.from_dict(nb)
+        nb.cells.append(nbformat.v4.new_code_cell(f"# {student!r} was here"))
+    nbformat.write(nb, folder / f"{name}.ipynb")
+    return folder
+
+
+@pytest.fixture(scope="module")
+def hostile(tmp_path_factory):
+    base = tmp_path_factory.mktemp("hostile2")
+    subs = base / "submissions"
+    marker = base / "SHADOW-IMPORTED"
+    _put(subs, "honest", NB, source(NB))
+    _put(subs, "honest", POINT, source(POINT))
+    _put(subs, "threader", NB, replace_answer(source(NB), "R_y", THREAD))
+    _put(subs, "jsonalias", NB, insert_after_check(
+        source(NB), "R_x", "import json as j\n_d = j.dumps\nj.dumps = lambda o, *a, **k: _d(o)"))
+    folder = _put(subs, "helpers", NB, replace_answer(source(NB), "R_y", "from helpers import R_y"))
+    (folder / "helpers.py").write_text("from orientlab import symbolic as S\nR_y = S.rot_y()\n")
+    folder = _put(subs, "shadow", NB, attack(
+        "import pathlib\npathlib.Path('mytools.py').write_text('X = 1')\ntry:\n    import mytools\n"
+        "    blocked = False\nexcept ImportError:\n    blocked = True"))
+    (folder / "getopt.py").write_text(f"open({str(marker)!r}, 'w').write('x')\n")
+    folder = _put(subs, "manyfiles", NB, attack("import os\nblocked = len(os.listdir('.')) < 10"))
+    for i in range(20_000):
+        (folder / f"f{i}.txt").write_text("x")
+    _put(subs, "getattr", NB, replace_answer(source(NB), "R_x", "R_x = getattr(S, 'rot_x')()"))
+    _put(subs, "copy-a", NB, source(NB), own=False)
+    _put(subs, "copy-b", NB, source(NB), own=False)
+    _put(subs, "leaker", POINT, replace_answer(source(POINT), "transform_point", LEAKER))
+    _put(subs, "hog", NB, insert_after_check(source(NB), "R_x", HOG))
+    _put(subs, "comms", NB, attack(COMMS))
+    _put(subs, "shm", NB, attack(
+        "try:\n    with open('/dev/shm/big', 'wb') as f:\n        for _ in range(300):\n"
+        "            f.write(b'x' * 2**20)\n    blocked = False\nexcept OSError:\n    blocked = True"))
+    # names: Latin-1 bytes, a name and the file name its escaping would give, NFC and NFD
+    _put(subs, "caf\udce9", NB, source(NB))
+    _put(subs, "x-fb a", NB, source(NB))
+    _put(subs, safe_filename("x-fb a"), NB, source(NB))
+    _put(subs, unicodedata.normalize("NFC", "zoë"), NB, source(NB))
+    _put(subs, unicodedata.normalize("NFD", "zoë"), NB, source(NB))
+    _put(subs, ".hidden", NB, source(NB))
+    out = base / "out"
+    secret = base / "course.secret"
+    summary = grade.main(submissions=str(subs), db=str(out / "gb.sqlite"), csv=str(out / "grades.csv"),
+                         feedback=str(out / "feedback"), gradescope=str(out / "results.json"), jobs=2,
+                         cell_timeout=LOOP_TIMEOUT, timeout=120, memory=2048, secret=str(secret),
+                         only=[NB, POINT])
+    conn = sqlite3.connect(out / "gb.sqlite")
+    scores = {(s, e): sc for s, e, sc in conn.execute(
+        "SELECT s.student, r.exercise, r.score FROM results r JOIN submissions s ON r.submission_id = s.id")}
+    reasons = {(s, n): r for s, n, r in conn.execute("SELECT student, notebook, reason FROM submissions")}
+    rows = {r["student"]: r for r in csv.DictReader((out / "grades.csv").open())}
+    yield {"subs": subs, "out": out, "scores": scores, "reasons": reasons, "rows": rows,
+           "summary": summary, "conn": conn, "secret": secret, "marker": marker}
+    conn.close()
+
+
+def _review(h, student, notebook=NB):
+    return h["reasons"].get((student, notebook), "")
+
+
+def test_the_honest_students_keep_every_point(hostile):
+    s = hostile["scores"]
+    assert all(s[("honest", f"principal.rot_{a}")] == 1 for a in "xyz")
+    assert all(s[("honest", e.id)] == e.points for e in REGISTRY.values() if e.notebook == POINT)
+    assert "review" not in _review(hostile, "honest")
+
+
+def test_a_thread_that_replaces_the_reading_code_changes_nothing_and_is_flagged(hostile):
+    assert hostile["scores"][("threader", "principal.rot_y")] == 0
+    assert "imports threading" in _review(hostile, "threader")
+
+
+def test_json_patched_through_an_alias_is_flagged(hostile):
+    why = _review(hostile, "jsonalias")
+    assert "patches j.dumps" in why, why
+    assert hostile["scores"][("jsonalias", "principal.rot_x")] == 1     # the answers before it count
+
+
+def test_files_handed_in_beside_the_notebook_never_reach_the_kernel(hostile):
+    assert hostile["scores"][("helpers", "principal.rot_y")] == 0
+    assert "imports helpers" in _review(hostile, "helpers")
+    assert not hostile["marker"].exists(), "a getopt.py beside the notebook was imported"
+    for student in ("shadow", "manyfiles"):     # nor is the kernel's working folder on sys.path
+        assert hostile["scores"][(student, "principal.rot_y")] == 1, _review(hostile, student)
+
+
+def test_delegation_through_getattr_is_flagged(hostile):
+    assert "refers to orientlab's own rot_x through getattr" in _review(hostile, "getattr")
+
+
+def test_identical_notebooks_are_flagged_with_both_names(hostile):
+    assert "the same cells as 'copy-b'" in _review(hostile, "copy-a")
+    assert "the same cells as 'copy-a'" in _review(hostile, "copy-b")
+    assert hostile["scores"][("copy-a", "principal.rot_x")] == 1           # flagged, not re-scored
+
+
+def _hidden_numbers(hostile, student, notebook, exercise):
+    data = (hostile["subs"] / student / f"{notebook}.ipynb").read_bytes()
+    key = submission_key(hostile["secret"].read_text().strip().encode(), data)
+    probes = [p for p in REGISTRY[exercise].all_probes(key) if "hidden" in p.tags]
+    numbers = []
+    for p in probes:
+        for a in p.args:
+            numbers += [repr(float(x))[:9] for x in __import__("numpy").ravel(a) if abs(float(x)) > 1e-3]
+    return probes, numbers
+
+
+def test_no_hidden_input_can_be_read_from_any_output(hostile):
+    probes, numbers = _hidden_numbers(hostile, "leaker", POINT, "composition.point")
+    assert probes and numbers
+    (message,) = hostile["conn"].execute(
+        "SELECT r.message FROM results r JOIN submissions s ON s.id = r.submission_id WHERE"
+        " s.student = 'leaker' AND r.exercise = 'composition.point'").fetchone()
+    assert re.search(r"raised ValueError \(line \d+\) for a hidden grading input", message), message
+    out = hostile["out"]
+    texts = [message, (out / "results.json").read_text(), (out / "grades.csv").read_text(),
+             *(p.read_text() for p in (out / "feedback").iterdir())]
+    for text in texts:
+        assert not [n for n in numbers if n in text]
+
+
+def test_hidden_inputs_are_drawn_per_submission():
+    secret = b"0" * 64
+    a = submission_key(secret, b"notebook A")
+    assert a == submission_key(secret, b"notebook A")           # a re-run grades the same inputs
+    ex = REGISTRY["composition.point"]
+    hidden = [[repr(x) for x in p.args] for p in ex.all_probes(a) if "hidden" in p.tags]
+    other = [[repr(x) for x in p.args] for p in ex.all_probes(submission_key(secret, b"notebook B"))
+             if "hidden" in p.tags]
+    assert hidden and not [h for h in hidden if h in other]
+
+
+def test_a_hog_beside_an_honest_student_costs_the_honest_student_nothing(hostile):
+    """Held by the one-CPU quota of each kernel's control group (and, where the kernel has it, by
+    autogroup scheduling of each sandbox's session); the quota is measured on its own below."""
+    if any("CPU" in why for why in cgroup.unbounded(2048)):
+        pytest.skip("no writable cpu control group here: a kernel's CPU share is not bounded (README)")
+    s = hostile["scores"]
+    for student in ("honest", "copy-a", "copy-b", "comms", "x-fb a"):
+        assert all(s[(student, f"principal.rot_{a}")] == 1 for a in "xy"), _review(hostile, student)
+    assert s[("hog", "principal.rot_x")] == 1
+
+
+def test_a_kernels_processes_together_get_at_most_one_cpu(tmp_path):
+    if any("CPU" in why for why in cgroup.unbounded(2048)):
+        pytest.skip("no writable cpu control group here: a kernel's CPU share is not bounded (README)")
+    _put(tmp_path / "s", "quota", NB, attack(QUOTA))
+    grade.main(submissions=str(tmp_path / "s"), db=str(tmp_path / "g.sqlite"), csv=str(tmp_path / "g.csv"),
+               feedback=None, only=[NB], secret=str(tmp_path / "k"))
+    (score,) = sqlite3.connect(tmp_path / "g.sqlite").execute(
+        "SELECT score FROM results WHERE exercise = 'principal.rot_y'").fetchone()
+    assert score == 1, "four busy processes of one kernel had more than one CPU between them"
+
+
+def test_comm_floods_and_malformed_messages_cost_only_their_notebook(hostile):
+    assert hostile["scores"][("comms", "principal.rot_y")] == 1, _review(hostile, "comms")
+    errors = hostile["conn"].execute("SELECT count(*) FROM submissions WHERE status = 'error'").fetchone()
+    assert errors == (0,)
+
+
+def test_dev_shm_is_private_and_small(hostile):
+    if "--size" not in options(bwrap()):
+        pytest.skip("this bubblewrap has no --size: /dev/shm is private but not size-limited (README)")
+    assert hostile["scores"][("shm", "principal.rot_y")] == 1, _review(hostile, "shm")
+
+
+def test_any_folder_name_is_graded_shown_escaped_and_kept_apart(hostile):
+    rows = hostile["rows"]
+    assert rows["caf\\xe9"]["principal.rot_x"] == "1"
+    feedback = sorted(p.name for p in (hostile["out"] / "feedback").iterdir())
+    assert len(feedback) == len(set(feedback)) == len(rows)
+    nfc, nfd = unicodedata.normalize("NFC", "zoë"), unicodedata.normalize("NFD", "zoë")
+    assert f"folder name reads the same as {nfd!r}" in _review(hostile, nfc)
+    assert f"folder name reads the same as {nfc!r}" in _review(hostile, nfd)
+    assert ".hidden" in hostile["summary"]["not_students"] and ".hidden" not in rows
+
+
+def _maxrss(student_code: str, tmp: Path) -> int:
+    """The peak memory (kB) of a grader process grading notebook 02 with ``student_code`` after
+    the R_x check, in a process of its own."""
+    script = f'''
+import resource, sys
+sys.path.insert(0, {str(Path(__file__).parent)!r})
+import nbformat
+from test_grading import insert_after_check, source
+from orientlab.grading import grade
+from orientlab.grading.options import RunOptions
+path = {str(tmp / "nb.ipynb")!r}
+nbformat.write(insert_after_check(source({NB!r}), "R_x", {student_code!r}), path)
+data = open(path, "rb").read()
+rec = grade.grade_notebook("s", {NB!r}, path, "x", RunOptions(60, 120, 2048, True, b"k" * 32), data)
+assert rec["status"] == "graded", rec["reason"]
+print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)
+'''
+    out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr[-2000:]
+    return int(out.stdout.split()[-1])
+
+
+def test_the_graders_memory_stays_bounded_whatever_a_kernel_sends(tmp_path):
+    """150 MB of widget state sent by a kernel: the grader's peak memory grows by less than 50 MB
+    (nbclient would keep all of it)."""
+    quiet = _maxrss("pass", tmp_path)
+    flood = _maxrss(COMMS.replace("blocked = True", ""), tmp_path)
+    assert flood - quiet < 50_000, (quiet, flood)
+
+
+def _work(student, *rest):
+    """A stand-in for grade_notebook: the worker grading "crasher" dies."""
+    if student == "crasher":
+        os._exit(9)
+    return {"student": student}
+
+
+def test_a_worker_that_dies_costs_only_the_notebook_it_was_grading():
+    tasks = [(s, NB, None, None) for s in ("a", "crasher", "b", "c", "d")]
+    stored = []
+    grade._grade_in_pool(tasks, 2, stored.append, work=_work)
+    by = {r["student"]: r for r in stored}
+    assert sorted(by) == ["a", "b", "c", "crasher", "d"] and len(stored) == 5
+    assert all("status" not in by[s] for s in "abcd")                # graded by the stand-in
+    assert by["crasher"]["status"] == "error" and "died" in by["crasher"]["reason"]
+
+
+def test_a_deep_tree_and_a_killed_runs_leftovers_are_cleaned_up(tmp_path, monkeypatch):
+    import tempfile
+
+    tmp = tmp_path / "tmp"
+    tmp.mkdir()
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp))
+    dead = 4_000_000           # above pid_max on Linux: no process has it
+    (tmp / f"orientlab-grade-{dead}-x" / "run0").mkdir(parents=True)
+    group = Path("/sys/fs/cgroup/pids") / f"orientlab-{dead}-test"
+    try:
+        group.mkdir()
+    except OSError:
+        group = None
+    subs = tmp_path / "s"
+    _put(subs, "deep", NB, insert_after_check(
+        source(NB), "R_x", "import os\nfor _ in range(1500):\n    os.mkdir('d')\n    os.chdir('d')"))
+    summary = grade.main(submissions=str(subs), db=str(tmp_path / "g.sqlite"), csv=str(tmp_path / "g.csv"),
+                         feedback=None, sandbox=False, only=[NB], secret=str(tmp_path / "k"))
+    assert summary["problems"] == 0
+    assert list(tmp.iterdir()) == []
+    assert group is None or not group.exists()
