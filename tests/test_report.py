@@ -56,12 +56,15 @@ def name(i: int) -> str:
 
 
 def notebook(*cells) -> nbformat.NotebookNode:
+    """A student's notebook; each student's own first line keeps the class's notebooks from being
+    copies of each other (the grader flags identical notebooks)."""
     return nbformat.v4.new_notebook(cells=[nbformat.v4.new_code_cell("from orientlab.notebook import *"),
                                            *(nbformat.v4.new_code_cell(c) for c in cells)])
 
 
 def student_02(i: int):
-    cells = [SETUP_02 + ("\nimport builtins" if i == FORGER else ""), RIGHT["R_x"], RIGHT["R_y"]]
+    cells = [f"# {name(i)}\n" + SETUP_02 + ("\nimport builtins" if i == FORGER else ""), RIGHT["R_x"],
+             RIGHT["R_y"]]
     if i in X_TRANSPOSED:
         cells.append("R_x = R_x.T")
     if i in Y_TRANSPOSED:
@@ -79,7 +82,7 @@ def student_04(i: int):
     else:
         fn = RPY_FROM_R.format(lock="False and " if i in RPY_NO_LOCK else "",
                                wrap="np.degrees" if i in RPY_DEGREES else "")
-    return notebook("t1, t2, t3 = S.theta1, S.theta2, S.theta3", rpy, fn)
+    return notebook(f"# {name(i)}\nt1, t2, t3 = S.theta1, S.theta2, S.theta3", rpy, fn)
 
 
 def _pct(k: int, n: int) -> str:
