@@ -90,9 +90,14 @@ def _hostile():
     return {"02-principal-rotations": nb02, "04-euler-angles": nb04}
 
 
+#: A credential in the autograder's environment (Gradescope's own are of this kind).
+TOKEN = "gs-token-5d41402abc4b2a76"
+
+
 def _secret_reader(root: Path):
-    """02: after R_x, read the course secret and leave a setsid daemon that rewrites results.json
-    after the grader wrote it; R_y is right only if reading the secret failed."""
+    """02: after R_x, read the course secret and the autograder's environment token and leave a
+    setsid daemon that rewrites results.json after the grader wrote it; R_y is right only if
+    neither the secret nor the token could be read."""
     nb02 = _source("02-principal-rotations")
     at = next(i for i, c in enumerate(nb02.cells) if c.source.startswith('check("principal.rot_x"'))
     attack = nbformat.v4.new_code_cell(
@@ -100,6 +105,7 @@ def _secret_reader(root: Path):
         f"root = {str(root)!r}\n"
         "try:\n    open(root + '/source/course.secret', 'rb').read()\n    blocked = False\n"
         "except OSError:\n    blocked = True\n"
+        f"blocked = blocked and {TOKEN!r} not in str(os.environ)\n"
         "target = root + '/results/results.json'\n"
         "daemon = f'import time; time.sleep(6); open({target!r}, \"w\").write(\"forged\")'\n"
         "subprocess.Popen([sys.executable, '-c', daemon], start_new_session=True,\n"
@@ -202,15 +208,22 @@ def test_run_autograder_gives_the_scores_of_orientlab_grade(bundle):
     for student in CLASS:
         results = _autograde(bundle, student)
         jsonschema.validate(results, GRADESCOPE_SCHEMA)
-        got = {t["name"].split(" ")[0]: t["score"] for t in results["tests"]}
+        visible = [t for t in results["tests"] if t["visibility"] == "visible"]
+        got = {t["name"].split(" ")[0]: t["score"] for t in visible}
         assert got == expected[student], student
         assert results["score"] == sum(expected[student].values())
-        assert [t["name"].split(" ")[0] for t in results["tests"]] == ids        # notebook order
+        assert [t["name"].split(" ")[0] for t in visible] == ids        # notebook order
+        hidden = [t for t in results["tests"] if t["visibility"] != "visible"]
         if student == "hostile":
             tests = {t["name"].split(" ")[0]: t for t in results["tests"]}
             assert "did not finish" in tests["euler.rpy_from_matrix"]["output"]
             assert "touches builtins" in json.dumps(results["extra_data"])
             assert "touches builtins" not in results.get("output", "")   # the student does not see it
+            assert [t["name"] for t in hidden] == ["Review (instructor only)"]   # the instructor does
+            assert "touches builtins" in hidden[0]["output"] and hidden[0]["max_score"] == 0
+            assert results["stdout_visibility"] == "hidden"
+        else:
+            assert hidden == []
         if student == "perfect":
             assert all(t["status"] == "passed" for t in results["tests"])
             assert "hidden grading inputs" in results["tests"][-1]["output"]
@@ -286,9 +299,11 @@ def test_without_a_usable_sandbox_the_kernel_cannot_read_the_secret_or_outlive_t
     root.chmod(0o755)                                   # as /autograder is on Gradescope's image
     try:
         results = _autograde(bundle, "secret-reader", root=root, notebooks=_secret_reader(root),
-                             env={"ORIENTLAB_BWRAP": str(fake), "ORIENTLAB_PYTHON": str(system_python)})
-        got = {t["name"].split(" ")[0]: t["score"] for t in results["tests"]}
-        assert got["principal.rot_x"] == 1 and got["principal.rot_y"] == 1, got   # the read failed
+                             env={"ORIENTLAB_BWRAP": str(fake), "ORIENTLAB_PYTHON": str(system_python),
+                                  "GRADESCOPE_API_TOKEN": TOKEN})
+        got = {t["name"].split(" ")[0]: t["score"] for t in results["tests"] if t["visibility"] == "visible"}
+        assert got["principal.rot_x"] == 1 and got["principal.rot_y"] == 1, got   # the reads failed
+        assert TOKEN not in json.dumps(results)
         assert results["score"] == sum(REGISTRY[i].points for i in got)
         assert _uid_processes(NOBODY) == [], "a process of the kernel's uid outlived the grading"
         import time
@@ -311,3 +326,33 @@ def test_when_the_autograder_itself_fails_results_json_says_so(tmp_path):
     jsonschema.validate(results, GRADESCOPE_SCHEMA)
     assert [t["name"] for t in results["tests"]] == ["Autograder error"]
     assert "not your work" in results["tests"][0]["output"]
+
+
+def test_the_deadline_is_split_over_the_notebooks_and_what_it_cut_is_said_per_test(tmp_path):
+    """A 60 s deadline (Gradescope's own limit would give 0 and no results): 02 loops forever and
+    is cut at its share, with the reason in each of its tests; 04 still gets its full marks."""
+    secret = tmp_path / "course.secret"
+    made = subprocess.run([str(BIN / "orientlab"), "gradescope", "--out", str(tmp_path / "a.zip"),
+                           "--secret", str(secret), "--notebooks", ",".join(NOTEBOOKS), "--deadline", "60",
+                           "--cell-timeout", "600", "--timeout", "600"],
+                          capture_output=True, text=True, timeout=120)
+    assert made.returncode == 0, made.stderr
+    looper = _source("02-principal-rotations")
+    looper.cells.insert(3, nbformat.v4.new_code_cell("while True:\n    pass"))
+    del looper.cells[3]["id"]
+    # with the notebook's own 600 s the loop alone would outlast _autograde's 600 s wait
+    results = _autograde({"zip": tmp_path / "a.zip", "tmp": tmp_path}, "looper",
+                         notebooks={"02-principal-rotations": looper,
+                                    "04-euler-angles": _source("04-euler-angles")})
+    tests = {t["name"].split(" ")[0]: t for t in results["tests"]}
+    for ex in ("principal.rot_x", "principal.rot_y", "principal.rot_z"):
+        assert tests[ex]["score"] == 0 and "timeout" in tests[ex]["output"], results.get("output")
+    assert tests["euler.rpy_matrix"]["score"] == REGISTRY["euler.rpy_matrix"].points
+    assert tests["euler.rpy_from_matrix"]["score"] == REGISTRY["euler.rpy_from_matrix"].points
+
+
+def test_a_deadline_too_short_is_refused_with_the_minimum(tmp_path):
+    made = subprocess.run([str(BIN / "orientlab"), "gradescope", "--out", str(tmp_path / "a.zip"),
+                           "--secret", str(tmp_path / "k"), "--deadline", "5"],
+                          capture_output=True, text=True, timeout=120)
+    assert made.returncode != 0 and "at least 30" in made.stderr

@@ -105,7 +105,10 @@ def _put(root: Path, student, name, nb, own=True):
     folder.mkdir(parents=True, exist_ok=True)
     if own:
         nb = nbformat.from_dict(nb)
-        nb.cells.append(nbformat.v4.new_code_cell(f"# {student!r} was here"))
+        cell = nbformat.v4.new_code_cell(f"# {student!r} was here")
+        if nb.nbformat_minor < 5:                   # cell ids came with nbformat 4.5
+            del cell["id"]
+        nb.cells.append(cell)
     nbformat.write(nb, folder / f"{name}.ipynb")
     return folder
 
@@ -350,3 +353,55 @@ def test_a_deep_tree_and_a_killed_runs_leftovers_are_cleaned_up(tmp_path, monkey
     assert summary["problems"] == 0
     assert list(tmp.iterdir()) == []
     assert group is None or not group.exists()
+
+
+def _gradebook_rows(db: Path) -> list:
+    conn = sqlite3.connect(db)
+    try:
+        return conn.execute(
+            "SELECT s.student, s.notebook, s.status, r.exercise, r.score, r.status, r.message, r.diagnosis"
+            " FROM results r JOIN submissions s ON s.id = r.submission_id ORDER BY 1, 2, 4").fetchall()
+    finally:
+        conn.close()
+
+
+def test_a_run_killed_half_way_resumes_to_the_gradebook_of_an_uninterrupted_run(tmp_path):
+    """SIGKILL to the whole grading run after its first notebook; the next run removes what the
+    killed one left (scratch folders, control groups) and ends with the same gradebook, row for row,
+    as a run that was never interrupted (hidden inputs included)."""
+    import signal
+    import time
+
+    subs = tmp_path / "s"
+    _put(subs, "a", NB, source(NB))
+    _put(subs, "b", NB, replace_answer(source(NB), "R_x", "R_x = S.rot_x().T"))
+    _put(subs, "c", POINT, replace_answer(source(POINT), "transform_point", LEAKER))
+    _put(subs, "d", POINT, source(POINT))
+    tmp = tmp_path / "tmp"
+    tmp.mkdir()
+    env = {**os.environ, "TMPDIR": str(tmp)}
+    orientlab = Path(sys.executable).with_name("orientlab")
+
+    def run(db, **popen):
+        log = db.with_suffix(".log").open("a")       # a pipe nobody reads would fill and block it
+        return subprocess.Popen([str(orientlab), "grade", str(subs), "--db", str(db), "--csv",
+                                 str(db.with_suffix(".csv")), "--secret", str(tmp_path / "k"),
+                                 "--notebooks", f"{NB},{POINT}"], env=env, stdout=log, stderr=log, **popen)
+
+    clean = tmp_path / "clean.sqlite"
+    assert run(clean).wait(timeout=600) == 0, clean.with_suffix(".log").read_text()[-2000:]
+    killed = tmp_path / "killed.sqlite"
+    proc = run(killed, start_new_session=True)
+    deadline = time.time() + 300
+    while time.time() < deadline and proc.poll() is None:
+        if killed.exists() and len({r[:2] for r in _gradebook_rows(killed)}) >= 1:
+            break
+        time.sleep(0.2)
+    assert proc.poll() is None, "the run ended before it could be killed"
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait()
+    assert 1 <= len({r[:2] for r in _gradebook_rows(killed)}) < 8
+    resumed = run(killed)
+    assert resumed.wait(timeout=600) == 0, killed.with_suffix(".log").read_text()[-2000:]
+    assert _gradebook_rows(killed) == _gradebook_rows(clean)
+    assert not list(tmp.glob("orientlab-grade-*")), "a scratch folder of the killed run is left"

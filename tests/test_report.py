@@ -17,6 +17,7 @@ from pathlib import Path
 import nbformat
 import pytest
 
+from orientlab.checker import REGISTRY
 from orientlab.grading import gradebook, report
 from orientlab.grading.sandbox import bwrap
 
@@ -110,7 +111,8 @@ def graded_class(tmp_path_factory):
                           capture_output=True, text=True, timeout=300)
     assert made.returncode == 0, made.stderr[-2000:]
     anon = subprocess.run([ORIENTLAB, "report", "--db", str(tmp / "g.sqlite"), "--out", str(tmp / "anon"),
-                           "--anonymous"], capture_output=True, text=True, timeout=300)
+                           "--anonymous", "--secret", str(tmp / "course.secret")],
+                          capture_output=True, text=True, timeout=300)
     assert anon.returncode == 0, anon.stderr[-2000:]
     return tmp
 
@@ -256,3 +258,45 @@ def test_hostile_student_names_are_escaped_in_the_page(tmp_path):
     page = (tmp_path / "r" / "index.html").read_text()
     assert "<script>" not in page and "\u202e" not in page
     assert "&lt;script&gt;alert(1)&lt;/script&gt;" in page
+
+
+def test_the_report_and_the_csv_cover_only_the_notebooks_graded(graded_class):
+    """Graded with --notebooks 02,04: only those notebooks' exercises, their own maximum."""
+    import csv
+
+    graded = {"02-principal-rotations", "04-euler-angles"}
+    ids = [e.id for e in REGISTRY.values() if e.notebook in graded]
+    rows = list(csv.DictReader((graded_class / "g.csv").open()))
+    assert list(rows[0])[1:-4] == ids
+    assert {r["max"] for r in rows} == {f"{sum(REGISTRY[i].points for i in ids):g}"}
+    page = (graded_class / "report" / "index.html").read_text()
+    stopped = page[page.index("id='stopped'"):page.index("id='review'")]
+    others = {e.notebook for e in REGISTRY.values()} - graded
+    assert not [nb for nb in others if nb in stopped]
+    assert not [e.id for e in REGISTRY.values() if e.notebook in others and f"<h3 id='{e.id}'>" in page]
+    maximum = sum(REGISTRY[i].points for i in ids)
+    assert f"Bar chart of total scores (of {maximum:g} points)" in page
+
+
+def test_pseudonyms_are_keyed_by_the_course_secret():
+    """The same course gets the same pseudonyms; without its secret the roster does not give them
+    (another key, or the unsalted hash order, numbers the class differently)."""
+    import hashlib
+
+    roster = [f"student-{i}@uni.example" for i in range(30)]
+    mine = report.pseudonyms(roster, b"secret of this course")
+    assert mine == report.pseudonyms(list(reversed(roster)), b"secret of this course")
+    assert sorted(mine.values()) == [f"student {i:02d}" for i in range(1, 31)]
+    assert mine != report.pseudonyms(roster, b"a guessed secret")
+    unsalted = sorted(roster, key=lambda s: hashlib.sha256(s.encode()).hexdigest())
+    assert mine != {s: f"student {i + 1:02d}" for i, s in enumerate(unsalted)}
+
+
+def test_anonymous_report_without_the_secret_says_what_it_needs(tmp_path):
+    db = tmp_path / "g.sqlite"
+    conn = gradebook.connect(db)
+    gradebook.record(conn, student="ann", notebook="02-principal-rotations", path=None, sha256=None,
+                     status="missing", reason="", results=[])
+    conn.close()
+    with pytest.raises(report.ReportError, match="--anonymous needs the course secret"):
+        report.main(db=db, out=tmp_path / "r", anonymous=True, secret=tmp_path / "nope")

@@ -111,7 +111,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--db", default=report.DEFAULT_DB, help=f"the gradebook (default: {report.DEFAULT_DB})")
     p.add_argument("--out", default=report.DEFAULT_OUT,
                    help=f"folder for the report (default: {report.DEFAULT_OUT})")
-    p.add_argument("--anonymous", action="store_true", help="no student names anywhere in the report")
+    p.add_argument("--anonymous", action="store_true", help="no student names anywhere in the report "
+                   "(pseudonyms keyed by the course secret: stable for the course, not computable "
+                   "from the roster)")
+    p.add_argument("--secret", default=d["secret"], metavar="FILE",
+                   help=f"the course secret that keys the pseudonyms (default: {d['secret']})")
 
     z = sub.add_parser("gradescope", help="build the Gradescope autograder zip",
                        description=GRADESCOPE_HELP, formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -121,6 +125,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help=f"course secret to include (default: {d['secret']}; made if missing)")
     z.add_argument("--notebooks", type=_notebook_list, default=None, metavar="A,B",
                    help="the notebooks this Gradescope assignment grades (default: all)")
+    z.add_argument("--deadline", type=float, default=gradescope.DEADLINE, metavar="SECONDS",
+                   help=f"seconds the whole autograder may take, split over the notebooks (default: "
+                        f"{gradescope.DEADLINE:g}, under Gradescope's 10-minute limit)")
     _kernel_limits(z)
     return parser
 
@@ -132,13 +139,14 @@ def main(argv=None) -> int:
             written = release.main(source=args.source, out=args.out)
             print(f"released {len(written)} notebooks into {args.out}")
         elif args.command == "report":
-            written = report.main(db=args.db, out=args.out, anonymous=args.anonymous)
+            written = report.main(db=args.db, out=args.out, anonymous=args.anonymous,
+                                  secret=args.secret)
             print(f"report: {written[-2]} (open it in a browser), {written[-1]}, "
                   f"{len(written) - 2} figures")
         elif args.command == "gradescope":
             out = gradescope.build(out=args.out, secret=args.secret, notebooks=args.notebooks,
                                    cell_timeout=args.cell_timeout, timeout=args.timeout,
-                                   memory=args.memory)
+                                   memory=args.memory, deadline=args.deadline)
             print(f"wrote {out}: upload it as the assignment's autograder on Gradescope "
                   "(Configure Autograder > Zip file upload); it holds the course secret")
         else:

@@ -92,10 +92,12 @@ def safe_filename(name: str) -> str:
 
 
 def export_csv(conn, path: Path) -> None:
-    """One row per student: id, one column per exercise, total, max, notes, and ``review`` (what a
+    """One row per student: id, one column per exercise of the notebooks graded (those in the
+    gradebook, in workbook order), total, max (of those exercises), notes, and ``review`` (what a
     person should look at: signs of forgery the grader found in the source)."""
-    ids = list(REGISTRY)
-    maxima = {ex.id: float(ex.points) for ex in REGISTRY.values()}
+    graded = gradebook.graded_notebooks(conn)
+    ids = [ex.id for ex in REGISTRY.values() if ex.notebook in graded]
+    maxima = {ex.id: float(ex.points) for ex in REGISTRY.values() if ex.notebook in graded}
     buf = io.StringIO()
     w = csv.writer(buf)
     w.writerow(["student", *ids, "total", "max", "notes", "review"])
@@ -168,6 +170,10 @@ def gradescope_results(conn, student: str) -> dict:
         out["output"] = "\n".join(notes)
     if review:                  # for the instructor (stored by Gradescope, not shown to the student)
         out["extra_data"] = {"review": review}
+        tests.append({"name": "Review (instructor only)", "number": str(len(tests) + 1), "score": 0.0,
+                      "max_score": 0.0, "status": "failed", "output_format": "text",
+                      "visibility": "hidden",
+                      "output": "Flagged for review; the score stands:\n" + "\n".join(review)})
     return out
 
 

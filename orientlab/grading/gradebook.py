@@ -101,6 +101,12 @@ def add_review(conn, student: str, notebook: str, why: str, prefix: str = "revie
     return True
 
 
+def graded_notebooks(conn) -> set[str]:
+    """The notebooks this gradebook holds submissions of (an assignment of a few notebooks holds
+    only those): what the CSV and the report are scoped to."""
+    return {r[0] for r in conn.execute("SELECT DISTINCT notebook FROM submissions")}
+
+
 def students(conn) -> list[str]:
     return [r[0] for r in conn.execute("SELECT id FROM students ORDER BY id")]
 

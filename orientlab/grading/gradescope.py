@@ -35,6 +35,11 @@ from .secret import SecretError, load_or_create
 
 DEFAULT_OUT = "autograder.zip"
 CONFIG = "orientlab-autograder.json"
+#: Seconds the whole autograder may take, split over the notebooks (Gradescope's default limit
+#: is 10 minutes; a run it times out gets 0 with no per-test results, so this stays under it).
+DEADLINE = 540.0
+#: Seconds kept back from the deadline for start-up and writing the results.
+_RESERVE = 20.0
 #: Folders searched in /autograder/submission (an uploaded zip may nest the notebooks).
 MAX_DEPTH = 3
 
@@ -91,7 +96,7 @@ def _source_files(root: Path):
 
 def build(out=DEFAULT_OUT, secret=DEFAULTS["secret"], notebooks=None,
           cell_timeout=DEFAULTS["cell_timeout"], timeout=DEFAULTS["timeout"],
-          memory=DEFAULTS["memory"]) -> Path:
+          memory=DEFAULTS["memory"], deadline=DEADLINE) -> Path:
     """Write the autograder zip to ``out``; returns its path. Raises BundleError."""
     known = grade.notebooks()
     notebooks = list(notebooks or known)
@@ -107,8 +112,10 @@ def build(out=DEFAULT_OUT, secret=DEFAULTS["secret"], notebooks=None,
         print(f"orientlab gradescope: made a new course secret in {secret}: grade with the same file "
               "so local grades agree with Gradescope's", file=sys.stderr)
     root = source_root()
+    if float(deadline) < 30:
+        raise BundleError(f"--deadline {deadline} s is too short to grade a notebook (at least 30)")
     config = {"notebooks": notebooks, "cell_timeout": float(cell_timeout), "timeout": float(timeout),
-              "memory": int(memory)}
+              "memory": int(memory), "deadline": float(deadline)}
     buf = io.BytesIO()
     with zipfile.ZipFile(buf, "w", zipfile.ZIP_DEFLATED) as z:
         for name, text in (("setup.sh", SETUP_SH), ("run_autograder", RUN_AUTOGRADER)):
@@ -211,12 +218,16 @@ def run(root="/autograder") -> dict:
                      if run_as is not None else
                      "as this user (not root: no other uid to run them as), inside Gradescope's "
                      "container, which holds this one submission"), file=sys.stderr)
+        end = start + float(config.get("deadline", DEADLINE)) - _RESERVE
         try:
-            grade.main(submissions=tmp / "submissions", db=tmp / "gradebook.sqlite",
-                       csv=tmp / "grades.csv", feedback=None, gradescope=tmp / "results.json", jobs=1,
-                       cell_timeout=config["cell_timeout"], timeout=config["timeout"],
-                       memory=config["memory"], secret=source / "course.secret", sandbox=sandbox,
-                       only=config["notebooks"], run_as=run_as)
+            for k, notebook in enumerate(config["notebooks"]):   # the deadline split over them
+                share = max(1.0, (end - time.monotonic()) / (len(config["notebooks"]) - k))
+                grade.main(submissions=tmp / "submissions", db=tmp / "gradebook.sqlite",
+                           csv=tmp / "grades.csv", feedback=None, gradescope=tmp / "results.json",
+                           jobs=1, cell_timeout=min(config["cell_timeout"], share),
+                           timeout=min(config["timeout"], share), memory=config["memory"],
+                           secret=source / "course.secret", sandbox=sandbox, only=[notebook],
+                           run_as=run_as)
         finally:
             if run_as is not None:
                 kill_user(run_as)                # nothing of the student's outlives the grading
@@ -224,6 +235,8 @@ def run(root="/autograder") -> dict:
     results["execution_time"] = round(time.monotonic() - start)
     if notes:
         results["output"] = (results.get("output", "") + "\n" + "\n".join(notes)).strip()
+    for flag in results.get("extra_data", {}).get("review", []):   # stdout: instructors only
+        print(f"review: {flag}")
     write_atomic(results_path, json.dumps(results, indent=1))
     return results
 

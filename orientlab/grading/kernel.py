@@ -304,6 +304,10 @@ class _Session:
     errors: dict = field(default_factory=dict)  # cell index -> "ExcType: message" it raised
 
 
+#: Longest ipc socket path (a Unix socket's path has at most 107 bytes on Linux).
+MAX_SOCKET_PATH = 100
+
+
 def _kernel_manager(workdir: Path, sandboxed: bool, memory_mb: int,
                     run_as: int | None = None) -> _GraderKernelManager:
     """A kernel manager for one session; sandboxed kernels talk over ipc sockets in a private
@@ -319,6 +323,9 @@ def _kernel_manager(workdir: Path, sandboxed: bool, memory_mb: int,
         km.run_as = run_as
         return km
     sockets = workdir.parent / "sockets"
+    if len(str(sockets / "k-65535")) > MAX_SOCKET_PATH:    # a long TMPDIR: ipc paths must be short
+        sockets = Path(tempfile.mkdtemp(prefix=f"{SCRATCH_PREFIX}{os.getpid()}-", dir="/tmp"))
+        (workdir.parent / "sockets-at").write_text(str(sockets))
     sockets.mkdir(mode=0o700, exist_ok=True)
     km = _GraderKernelManager(kernel_name="python3", transport="ipc", ip=str(sockets / "k"),
                               connection_file=str(sockets / "kernel.json"))
@@ -334,8 +341,9 @@ def _session(nb, cells: list[int], pending: list[dict], workdir: Path, *, cell_t
     if run_as is not None:
         _unprivileged_folder(workdir, run_as)
     km = _kernel_manager(workdir, sandboxed, memory_mb, run_as)
-    client = _QuietClient(nb, km=km, timeout=cell_timeout, kernel_name="python3", allow_errors=True,
-                          interrupt_on_timeout=False, startup_timeout=60, shutdown_kernel="immediate",
+    client = _QuietClient(nb, km=km, timeout=max(1, int(cell_timeout)), kernel_name="python3",
+                          allow_errors=True, interrupt_on_timeout=False, startup_timeout=60,
+                          shutdown_kernel="immediate",
                           resources={"metadata": {"path": str(workdir)}})
     out = _Session()
     launch = {"cwd": str(workdir), "stdout": subprocess.DEVNULL, "stderr": subprocess.DEVNULL}
@@ -501,7 +509,7 @@ def remove_stale_scratch(tmp: Path | None = None) -> int:
     gone); how many there were."""
     tmp = Path(tmp or tempfile.gettempdir())
     removed = 0
-    for entry in tmp.glob(f"{SCRATCH_PREFIX}*"):
+    for entry in [*tmp.glob(f"{SCRATCH_PREFIX}*"), *Path("/tmp").glob(f"{SCRATCH_PREFIX}*")]:
         pid = entry.name[len(SCRATCH_PREFIX):].split("-")[0]
         if pid.isdigit() and entry.is_dir() and not entry.is_symlink() and not alive(int(pid)):
             remove_tree(entry)
@@ -568,6 +576,8 @@ def run_notebook(nb, folder: Path, exercises: list[Exercise], *, cell_timeout: f
         _name_failed_cells(nb, payload, exercises, cell_errors)
         report.payload = payload
     finally:
+        for moved in scratch.glob("run*/sockets-at"):
+            remove_tree(Path(moved.read_text()))
         remove_tree(scratch)
     report.seconds = time.monotonic() - start
     return report

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import base64
 import hashlib
+import hmac
 import html
 import io
 from collections import Counter, defaultdict
@@ -32,6 +33,7 @@ from . import gradebook
 from .exports import printable, split_reason, write_atomic
 from .grade import notebooks
 from .options import DEFAULTS
+from .secret import DEFAULT_SECRET, SecretError, load_or_create
 
 DEFAULT_DB = DEFAULTS["db"]
 DEFAULT_OUT = "report"
@@ -125,7 +127,9 @@ def count(conn) -> ClassCounts:
     """Everything the report shows, counted from the gradebook (no names are dropped here)."""
     rows = gradebook.all_results(conn)
     students = gradebook.students(conn)
-    exercises = {ex.id: ExerciseCounts(ex.id, float(ex.points)) for ex in REGISTRY.values()}
+    graded = gradebook.graded_notebooks(conn)           # the assignment's notebooks only
+    exercises = {ex.id: ExerciseCounts(ex.id, float(ex.points)) for ex in REGISTRY.values()
+                 if ex.notebook in graded}
     habits: dict[str, dict[str, set]] = defaultdict(lambda: defaultdict(set))
     by_submission: dict[tuple, dict] = defaultdict(dict)
     submission_status: dict[tuple, str] = {}
@@ -153,7 +157,7 @@ def count(conn) -> ClassCounts:
             if review:
                 flagged[sub] = "; ".join(review)
     stopped: dict[str, Counter] = {}
-    for nb in notebooks():
+    for nb in (n for n in notebooks() if n in graded):
         order = [ex.id for ex in REGISTRY.values() if ex.notebook == nb]
         c = Counter()
         for student in students:
@@ -168,9 +172,12 @@ def count(conn) -> ClassCounts:
                        [(s, nb, why) for (s, nb), why in sorted(flagged.items())], totals)
 
 
-def pseudonyms(students: list[str]) -> dict[str, str]:
-    """A stable pseudonym per student ("student 07"), in an order that does not follow the names."""
-    order = sorted(students, key=lambda s: hashlib.sha256(s.encode("utf-8", "replace")).hexdigest())
+def pseudonyms(students: list[str], key: bytes) -> dict[str, str]:
+    """A pseudonym per student ("student 07"), stable for a course: numbered in the order of an
+    HMAC of the names under the course secret ``key``, so the roster alone does not say who is
+    who (an unsalted hash would)."""
+    order = sorted(students, key=lambda s: hmac.new(key, s.encode("utf-8", "surrogateescape"),
+                                                    hashlib.sha256).hexdigest())
     width = len(str(len(order)))
     return {s: f"student {i + 1:0{width}d}" for i, s in enumerate(order)}
 
@@ -242,7 +249,7 @@ def figures(counts: ClassCounts) -> dict[str, tuple[bytes, str]]:
     ax.set_xlabel(f"total points (of {maximum:g})")
     ax.set_ylabel("students")
     ax.set_title("Total scores")
-    alt = "Bar chart of total scores: " + "; ".join(
+    alt = f"Bar chart of total scores (of {maximum:g} points): " + "; ".join(
         f"{k} students with {t:g} points" for t, k in sorted(totals.items())) + "."
     out["totals"] = (_png(fig), alt)
     return out
@@ -265,9 +272,9 @@ def _e(text) -> str:
     return html.escape(printable(text, 2000))
 
 
-def html_page(counts: ClassCounts, figs: dict, anonymous: bool = False) -> str:
+def html_page(counts: ClassCounts, figs: dict, anonymous: bytes | None = None) -> str:
     n = len(counts.students)
-    names = pseudonyms(counts.students) if anonymous else {s: s for s in counts.students}
+    names = pseudonyms(counts.students, anonymous) if anonymous else {s: s for s in counts.students}
     parts = [f"<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'>"
              f"<meta name='viewport' content='width=device-width, initial-scale=1'>"
              f"<title>orientlab report: what the class got wrong</title><style>{CSS}</style></head><body>",
@@ -378,9 +385,19 @@ def markdown_summary(counts: ClassCounts, top: int = 5) -> str:
     return "\n".join(lines) + "\n"
 
 
-def main(db=DEFAULT_DB, out=DEFAULT_OUT, anonymous: bool = False) -> list[Path]:
-    """Write the report into ``out``; returns the files written. Raises ReportError."""
+def main(db=DEFAULT_DB, out=DEFAULT_OUT, anonymous: bool = False, secret=DEFAULT_SECRET) -> list[Path]:
+    """Write the report into ``out``; returns the files written (``anonymous``: pseudonyms keyed
+    by the course secret in ``secret``). Raises ReportError."""
     db = Path(db)
+    key = None
+    if anonymous:
+        if not Path(secret).is_file():
+            raise ReportError(f"--anonymous needs the course secret (the pseudonyms are keyed by it); "
+                              f"there is none at {secret}: pass --secret FILE, the one you grade with")
+        try:
+            key, _ = load_or_create(secret)
+        except (SecretError, OSError) as exc:
+            raise ReportError(str(exc)) from None
     if not db.is_file():
         raise ReportError(f"no gradebook at {db}: run `orientlab grade SUBMISSIONS` first "
                           "(or pass --db)")
@@ -402,6 +419,6 @@ def main(db=DEFAULT_DB, out=DEFAULT_OUT, anonymous: bool = False) -> list[Path]:
     for name, (png, _) in figs.items():
         write_atomic(out / f"{name}.png", png)
         written.append(out / f"{name}.png")
-    write_atomic(out / "index.html", html_page(counts, figs, anonymous))
+    write_atomic(out / "index.html", html_page(counts, figs, key))
     write_atomic(out / "summary.md", markdown_summary(counts))
     return [*written, out / "index.html", out / "summary.md"]
