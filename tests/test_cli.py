@@ -52,17 +52,18 @@ def test_report_and_gradescope_flags_reach_their_functions(monkeypatch, tmp_path
 
     seen = {}
     monkeypatch.setattr(report, "main", lambda **kw: seen.update(kw) or [tmp_path / "i", tmp_path / "s"])
-    assert cli.main(["report", "--db", "g.sqlite", "--out", "r", "--anonymous"]) == 0
-    assert seen == {"db": "g.sqlite", "out": "r", "anonymous": True}
+    assert cli.main(["report", "--db", "g.sqlite", "--out", "r", "--anonymous", "--secret", "k"]) == 0
+    assert seen == {"db": "g.sqlite", "out": "r", "anonymous": True, "secret": "k"}
     cli.main(["report"])
-    assert seen == {"db": report.DEFAULT_DB, "out": report.DEFAULT_OUT, "anonymous": False}
+    assert seen == {"db": report.DEFAULT_DB, "out": report.DEFAULT_OUT, "anonymous": False,
+                    "secret": DEFAULTS["secret"]}
     monkeypatch.setattr(gradescope, "build", lambda **kw: seen.update(kw) or tmp_path / "a.zip")
     seen.clear()
     assert cli.main(["gradescope", "--out", "a.zip", "--secret", "k", "--notebooks", "04-euler-angles",
-                     "--timeout", "100"]) == 0
+                     "--timeout", "100", "--deadline", "300"]) == 0
     assert seen == {"out": "a.zip", "secret": "k", "notebooks": ["04-euler-angles"],
                     "cell_timeout": DEFAULTS["cell_timeout"], "timeout": 100.0,
-                    "memory": DEFAULTS["memory"]}
+                    "memory": DEFAULTS["memory"], "deadline": 300.0}
 
 
 def test_report_without_a_gradebook_exits_2_saying_what_to_run(tmp_path, capsys):

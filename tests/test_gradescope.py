@@ -208,7 +208,9 @@ def test_run_autograder_gives_the_scores_of_orientlab_grade(bundle):
     for student in CLASS:
         results = _autograde(bundle, student)
         jsonschema.validate(results, GRADESCOPE_SCHEMA)
-        visible = [t for t in results["tests"] if t["visibility"] == "visible"]
+        assert results["tests"][0]["name"] == "Files" and results["tests"][0]["max_score"] == 0
+        assert results["tests"][0]["output"].startswith(f"graded: {NOTEBOOKS[0]}.ipynb, {NOTEBOOKS[1]}.ipynb")
+        visible = [t for t in results["tests"][1:] if t["visibility"] == "visible"]
         got = {t["name"].split(" ")[0]: t["score"] for t in visible}
         assert got == expected[student], student
         assert results["score"] == sum(expected[student].values())
@@ -301,7 +303,8 @@ def test_without_a_usable_sandbox_the_kernel_cannot_read_the_secret_or_outlive_t
         results = _autograde(bundle, "secret-reader", root=root, notebooks=_secret_reader(root),
                              env={"ORIENTLAB_BWRAP": str(fake), "ORIENTLAB_PYTHON": str(system_python),
                                   "GRADESCOPE_API_TOKEN": TOKEN})
-        got = {t["name"].split(" ")[0]: t["score"] for t in results["tests"] if t["visibility"] == "visible"}
+        got = {t["name"].split(" ")[0]: t["score"] for t in results["tests"][1:]
+               if t["visibility"] == "visible"}
         assert got["principal.rot_x"] == 1 and got["principal.rot_y"] == 1, got   # the reads failed
         assert TOKEN not in json.dumps(results)
         assert results["score"] == sum(REGISTRY[i].points for i in got)

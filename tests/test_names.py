@@ -65,3 +65,32 @@ def test_orientlab_grade_takes_a_renamed_copy_when_the_notebook_is_missing(tmp_p
     assert tasks["06-unit-quaternions"].endswith("06-unit-quaternions (1).ipynb")
     assert tasks["02-principal-rotations"].endswith("/02-principal-rotations.ipynb")   # the exact name
     assert tasks["04-euler-angles"] is None
+
+
+def test_a_single_notebook_assignment_takes_the_notebook_whatever_its_name(tmp_path):
+    sub, dest = tmp_path / "submission", tmp_path / "dest"
+    sub.mkdir()
+    dest.mkdir()
+    (sub / "my homework.ipynb").write_bytes(_nb("mine = 1"))
+    (sub / "notes.txt").write_text("scratch")
+    notes = gradescope._collect(sub, ["04-euler-angles"], dest)
+    assert "mine = 1" in (dest / "04-euler-angles.ipynb").read_text()
+    text = "\n".join(notes)
+    assert "graded my homework.ipynb as 04-euler-angles.ipynb" in text
+    assert "ignored (not a notebook of this assignment): notes.txt" in text
+    files = gradescope.files_test(["04-euler-angles.ipynb"], notes)
+    assert files["visibility"] == "visible" and files["max_score"] == 0
+    assert files["output"].splitlines()[0] == "graded: 04-euler-angles.ipynb"
+
+
+def test_with_several_notebooks_asked_for_an_unknown_name_is_ignored_and_said(tmp_path):
+    sub, dest = tmp_path / "submission", tmp_path / "dest"
+    sub.mkdir()
+    dest.mkdir()
+    (sub / "my homework.ipynb").write_bytes(_nb("mine = 1"))
+    notes = gradescope._collect(sub, ["02-principal-rotations", "04-euler-angles"], dest)
+    assert list(dest.iterdir()) == []
+    text = "\n".join(notes)
+    assert "02-principal-rotations.ipynb was not uploaded" in text
+    assert "ignored (not a notebook of this assignment): my homework.ipynb" in text
+    assert gradescope.files_test([], notes)["status"] == "failed"

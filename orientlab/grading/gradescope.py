@@ -146,6 +146,7 @@ def _collect(submission: Path, names: list[str], dest: Path) -> list[str]:
     note says which; an export (X.html, X.pdf) without the notebook is named as such."""
     copies: dict[str, list[Path]] = {}
     exports: dict[str, list[str]] = {}
+    others: list[Path] = []
     for top, dirs, files in os.walk(submission, followlinks=False):
         depth = len(Path(top).relative_to(submission).parts)
         dirs[:] = sorted(d for d in dirs if not d.startswith(".") and depth < MAX_DEPTH)
@@ -156,6 +157,12 @@ def _collect(submission: Path, names: list[str], dest: Path) -> list[str]:
                 copies.setdefault(nb, []).append(path)
             elif export_of(name, names):
                 exports.setdefault(export_of(name, names), []).append(path.relative_to(submission).as_posix())
+            else:
+                others.append(path)
+    lone = [p for p in others if p.name.lower().endswith(".ipynb")]
+    if len(names) == 1 and not copies and lone:       # one notebook asked for: whatever its name
+        copies[names[0]] = lone
+        others = [p for p in others if p not in lone]
     notes = []
     for nb, paths in copies.items():
         def newest(p):
@@ -180,7 +187,22 @@ def _collect(submission: Path, names: list[str], dest: Path) -> list[str]:
         if nb not in copies:
             notes.append(f"{nb}: only {', '.join(printable(f, 100) for f in files)} was uploaded, an "
                          f"export, not the notebook; upload {nb}.ipynb (JupyterLab: File > Download)")
+    for nb in names:
+        if nb not in copies and nb not in exports:
+            notes.append(f"{nb}.ipynb was not uploaded")
+    if others:
+        shown = [printable(p.relative_to(submission).as_posix(), 100) for p in others[:20]]
+        notes.append(f"ignored (not a notebook of this assignment): {', '.join(shown)}"
+                     + (f" and {len(others) - 20} more" if len(others) > 20 else ""))
     return notes
+
+
+def files_test(graded: list[str], notes: list[str]) -> dict:
+    """The visible 0-point test "Files": what was graded, and what was not and why."""
+    lines = [f"graded: {', '.join(graded)}" if graded else "no notebook of this assignment was found",
+             *notes]
+    return {"name": "Files", "score": 0.0, "max_score": 0.0, "status": "passed" if graded else "failed",
+            "output": "\n".join(lines), "output_format": "text", "visibility": "visible"}
 
 
 def _unprivileged(root: Path) -> int | None:
@@ -207,6 +229,7 @@ def run(root="/autograder") -> dict:
         student = tmp / "submissions" / "submission"
         student.mkdir(parents=True)
         notes = _collect(root / "submission", config["notebooks"], student)
+        graded = sorted(p.name for p in student.glob("*.ipynb"))
         problem = sandbox_problem()
         sandbox = problem is None
         run_as = None
@@ -235,6 +258,7 @@ def run(root="/autograder") -> dict:
     results["execution_time"] = round(time.monotonic() - start)
     if notes:
         results["output"] = (results.get("output", "") + "\n" + "\n".join(notes)).strip()
+    results["tests"].insert(0, files_test(graded, notes))
     for flag in results.get("extra_data", {}).get("review", []):   # stdout: instructors only
         print(f"review: {flag}")
     write_atomic(results_path, json.dumps(results, indent=1))
