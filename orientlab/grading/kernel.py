@@ -32,7 +32,7 @@ from jupyter_client.kernelspec import KernelSpec, KernelSpecManager
 from jupyter_client.manager import AsyncKernelManager
 from nbclient import NotebookClient
 from nbclient.exceptions import CellTimeoutError, DeadKernelError
-from traitlets import default
+from traitlets import Dict, default
 
 from ..checker import coerce as _coerce
 from ..checker import probes as _probes
@@ -187,6 +187,8 @@ class _QuietClient(NotebookClient):
     (400 comm messages of 4 MB cost the grader nothing)."""
 
     keep_output = False
+    #: cell index -> "ExcType: message" that cell raised
+    cell_errors = Dict()
     store_widget_state = False
     record_timing = False
     _kept = 0
@@ -201,7 +203,7 @@ class _QuietClient(NotebookClient):
         if not self.keep_output:
             content = msg.get("content", {})
             if msg.get("header", {}).get("msg_type") == "error":
-                self.__dict__.setdefault("cell_errors", {})[cell_index] = printable(
+                self.cell_errors[cell_index] = printable(
                     f"{str(content.get('ename', 'Error'))[:60]}: {str(content.get('evalue', ''))[:150]}", 220)
             return None
         content = msg.get("content", {})
@@ -396,7 +398,7 @@ def _run_session(client, nb, cells, pending, out, launch, cell_timeout, deadline
                                   f"({type(exc).__name__})")
                     return out
                 nb.cells[index].outputs = []
-            out.errors = dict(client.__dict__.get("cell_errors", {}))
+            out.errors = dict(client.cell_errors)
             client.keep_output = True
             for item in pending:
                 nonce = "@@" + secrets.token_hex(16) + "@@"
