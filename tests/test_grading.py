@@ -205,6 +205,8 @@ def test_infinite_loop_keeps_points_earned_before(graded):
     assert s["composition.point"]["status"] == "correct"
     assert s["composition.compose"]["status"] == "correct"
     assert s["composition.normalize"]["score"] == 0
+    message = s["composition.normalize"]["message"]       # the student is told why, in the test itself
+    assert "the run stopped at cell" in message and "cell timeout" in message, message
     status, reason = submission(graded, "looper", "03-points-and-composition")
     assert status == "partial" and "cell timeout" in reason
 

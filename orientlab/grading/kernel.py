@@ -542,6 +542,7 @@ def run_notebook(nb, folder: Path, exercises: list[Exercise], *, cell_timeout: f
     payload: dict = {}
     cell_errors: dict[int, str] = {}
     failures: dict[int, int] = {}
+    stopped: dict[int, str] = {}       # cell index -> why the run stopped there
     scratch = Path(tempfile.mkdtemp(prefix=f"{SCRATCH_PREFIX}{os.getpid()}-"))
     try:
         for run in range(len(pending) + 4):
@@ -568,6 +569,7 @@ def run_notebook(nb, folder: Path, exercises: list[Exercise], *, cell_timeout: f
             elif s.failed_cell is not None:
                 # keep the answers given before the failure: run only the cells before it; if the
                 # same cell fails again (the kernel died after it), leave that cell out as well
+                stopped.setdefault(s.failed_cell, s.reason or "it failed")
                 failures[s.failed_cell] = failures.get(s.failed_cell, 0) + 1
                 cells = [i for i in cells if i < s.failed_cell]
                 if failures[s.failed_cell] > 1 and cells:
@@ -575,7 +577,7 @@ def run_notebook(nb, folder: Path, exercises: list[Exercise], *, cell_timeout: f
             elif not s.got:
                 break       # the kernel could not start, or died reading answers back
             pending = [p for p in pending if p["id"] not in payload]
-        _name_failed_cells(nb, payload, exercises, cell_errors)
+        _name_failed_cells(nb, payload, exercises, cell_errors, stopped)
         report.payload = payload
     finally:
         for moved in scratch.glob("run*/sockets-at"):
@@ -585,16 +587,21 @@ def run_notebook(nb, folder: Path, exercises: list[Exercise], *, cell_timeout: f
     return report
 
 
-def _name_failed_cells(nb, payload: dict, exercises, cell_errors: dict) -> None:
-    """For an answer left undefined, the cell that defines it and what it raised (in its item)."""
+def _name_failed_cells(nb, payload: dict, exercises, cell_errors: dict, stopped: dict | None = None) -> None:
+    """For an answer left undefined, why (in its item): the cell that defines it and what it raised,
+    or the cell where the run stopped before reaching it (a timeout, a dead kernel)."""
     for ex in exercises:
         item = payload.get(ex.id)
         if type(item) is not dict or not item.get("missing"):
             continue
-        defining = [i for i in cell_errors if i < len(nb.cells) and stale.defines(nb.cells[i].source,
-                                                                                   ex.variable)]
-        if defining:
-            item["cell_error"] = f"cell {defining[-1]} raised {cell_errors[defining[-1]]}"
+        defining = [i for i in range(len(nb.cells)) if nb.cells[i].cell_type == "code"
+                    and stale.defines(nb.cells[i].source, ex.variable)]
+        raised = [i for i in defining if i in cell_errors]
+        before = [k for k in (stopped or {}) if defining and k <= defining[-1]]
+        if raised:
+            item["cell_error"] = f"cell {raised[-1]} raised {cell_errors[raised[-1]]}"
+        elif before:
+            item["cell_error"] = f"the run stopped at cell {min(before)} ({stopped[min(before)]})"
 
 
 def notebook_exercises(notebook: str) -> list[Exercise]:
