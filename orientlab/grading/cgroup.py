@@ -80,23 +80,28 @@ class KernelGroup:
     def close(self) -> None:
         """Kill whatever is left in the groups and remove them."""
         for d in self.dirs:
-            for _ in range(20):
-                try:
-                    pids = [int(p) for p in (d / "cgroup.procs").read_text().split()]
-                except OSError:
-                    break
-                if not pids:
-                    break
-                for p in pids:
-                    try:
-                        os.kill(p, signal.SIGKILL)
-                    except OSError:
-                        pass
-                time.sleep(0.05)
+            _empty_and_remove(d)
+
+
+def _empty_and_remove(d: Path) -> None:
+    """SIGKILL every process in the group ``d`` (until none is left, at most ~1 s), then remove it."""
+    for _ in range(20):
+        try:
+            pids = [int(p) for p in (d / "cgroup.procs").read_text().split()]
+        except OSError:
+            break
+        if not pids:
+            break
+        for p in pids:
             try:
-                d.rmdir()
+                os.kill(p, signal.SIGKILL)
             except OSError:
                 pass
+        time.sleep(0.05)
+    try:
+        d.rmdir()
+    except OSError:
+        pass
 
 
 #: What is not bounded for a kernel without each controller (said by ``orientlab grade``).
@@ -109,7 +114,7 @@ WITHOUT = {
 
 def unbounded(memory_mb: int) -> list[str]:
     """What the kernels' control groups cannot bound here (one phrase per missing controller)."""
-    group = KernelGroup(MAX_PROBE_PROCESSES, memory_mb or 1024)
+    group = KernelGroup(64, memory_mb or 1024)        # limits of a probe group: any will do
     try:
         have = set()
         for d in group.dirs:
@@ -123,8 +128,6 @@ def unbounded(memory_mb: int) -> list[str]:
     return [why for c, why in WITHOUT.items() if c not in have]
 
 
-MAX_PROBE_PROCESSES = 64
-
 
 def remove_stale() -> int:
     """Kill what is left in, and remove, the groups of grading runs that were killed (their grader
@@ -136,9 +139,7 @@ def remove_stale() -> int:
             pid = d.name.split("-")[1] if d.name.count("-") >= 2 else ""
             if not pid.isdigit() or alive(int(pid)):
                 continue
-            group = KernelGroup.__new__(KernelGroup)
-            group.dirs = [d]
-            group.close()
+            _empty_and_remove(d)
             removed += not d.exists()
     return removed
 
