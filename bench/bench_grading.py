@@ -1,6 +1,7 @@
 """`orientlab grade` beside `nbgrader autograde` on the same generated class, in one run.
 
-    .venv/bin/python bench/bench_grading.py [--students 2] [--jobs 1 2] [--nbgrader PYTHON]
+    .venv/bin/python bench/bench_grading.py [--students 20] [--jobs 1 2] [--nbgrader PYTHON]
+                                            [--no-sandbox-too]
     make bench-grading            # builds build/nbgrader-venv (nbgrader: a bench-only dependency)
 
 Each generated student hands in every notebook with the solutions in place (the slowest case:
@@ -8,7 +9,8 @@ every check runs).  orientlab grades with the sandbox at each --jobs, and once w
 nbgrader, when a Python that has it is given, autogrades the same notebooks (a course folder
 with the source notebooks as the assignment and one submitted folder per student; at N jobs the
 class is split over N course folders autograded at the same time, since nbgrader itself runs one
-notebook at a time).  Reported: wall seconds per notebook, and orientlab / nbgrader.
+notebook at a time).  Reported: wall seconds per notebook, orientlab / nbgrader, and the time a
+class of 200 students x 8 notebooks would take at that rate.
 """
 
 import argparse
@@ -88,9 +90,10 @@ def nbgrader_seconds(python: str, tmp: Path, students: int, names: list[Path], j
 
 def main():
     ap = argparse.ArgumentParser()
-    ap.add_argument("--students", type=int, default=2)
+    ap.add_argument("--students", type=int, default=20)
     ap.add_argument("--jobs", type=int, nargs="+", default=[1, 2])
     ap.add_argument("--nbgrader", metavar="PYTHON", help="a Python with nbgrader and orientlab installed")
+    ap.add_argument("--no-sandbox-too", action="store_true", help="also grade once without the sandbox")
     args = ap.parse_args()
     names = [p for p in sorted(NOTEBOOKS.glob("*.ipynb")) if p.stem in grade.notebooks()]
     with tempfile.TemporaryDirectory() as tmp:
@@ -102,13 +105,14 @@ def main():
               f"{os.cpu_count()} cores; seconds per notebook (wall time / {n})")
         for jobs in args.jobs:
             ours = orientlab_seconds(subs, tmp, jobs, True) / n
-            line = f"--jobs {jobs}: orientlab {ours:.2f} s"
+            line = f"--jobs {jobs}: orientlab {ours:.2f} s (200 x 8 notebooks: {ours * 1600 / 60:.1f} min)"
             if args.nbgrader:
                 theirs = nbgrader_seconds(os.path.abspath(args.nbgrader), tmp, args.students, names, jobs) / n
                 line += f", nbgrader autograde {theirs:.2f} s, ratio orientlab / nbgrader {ours / theirs:.2f}"
             print(line, flush=True)
-        bare = orientlab_seconds(subs, tmp, min(args.jobs), False) / n
-        print(f"--jobs {min(args.jobs)} --no-sandbox: orientlab {bare:.2f} s")
+        if args.no_sandbox_too:
+            bare = orientlab_seconds(subs, tmp, min(args.jobs), False) / n
+            print(f"--jobs {min(args.jobs)} --no-sandbox: orientlab {bare:.2f} s")
 
 
 if __name__ == "__main__":

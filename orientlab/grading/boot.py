@@ -2,7 +2,8 @@
 then become the kernel (``python -m orientlab.grading.boot SRC DST -- -f CONNECTION_FILE``).
 
 Runs as uid 65534 in the sandbox's own namespaces, before any student code; see
-:mod:`orientlab.grading.sandbox`.
+:mod:`orientlab.grading.sandbox`.  The pre-imported parent (:mod:`orientlab.grading.parent`) sets
+the same limits and becomes each kernel the same way, in a forked child.
 """
 
 from __future__ import annotations
@@ -21,11 +22,9 @@ def _limit(which, value):
         resource.setrlimit(which, (min(value, hard) if hard >= 0 else value, hard))
 
 
-def main(argv: list[str]) -> None:
-    src, dst, sep, *kernel_args = argv
-    if sep != "--":
-        raise SystemExit("usage: python -m orientlab.grading.boot SRC DST -- KERNEL ARGS")
-    shutil.copytree(src, dst, symlinks=True, dirs_exist_ok=True)
+def apply_limits() -> None:
+    """The limits the sandbox's environment names (``ORIENTLAB_BOOT_*``, removed from it): address
+    space per process, processes, file size, no core dumps."""
     memory_mb = int(os.environ.pop("ORIENTLAB_BOOT_MEMORY_MB", "0") or 0)
     nproc = int(os.environ.pop("ORIENTLAB_BOOT_NPROC", "64"))
     fsize = int(os.environ.pop("ORIENTLAB_BOOT_FSIZE", str(512 * 1024 * 1024)))
@@ -34,14 +33,30 @@ def main(argv: list[str]) -> None:
     _limit(resource.RLIMIT_NPROC, nproc)
     _limit(resource.RLIMIT_CORE, 0)
     _limit(resource.RLIMIT_FSIZE, fsize)
-    os.chdir(dst)
+
+
+def become_kernel(kernel_args: list[str], workdir: str) -> None:
+    """Start ipykernel in ``workdir`` with ``kernel_args`` (``-f CONNECTION_FILE``); returns when
+    the kernel exits."""
+    os.chdir(workdir)
     # neither the working folder nor ``-m``'s current folder is on the path: a ``getopt.py``
     # written there shadows nothing (PYTHONSAFEPATH does this on 3.11+, IPython's ignore_cwd too)
-    sys.path[:] = [p for p in sys.path if p not in ("", ".", dst, os.getcwd())]
-    sys.argv = ["ipykernel_launcher", *kernel_args, "--IPKernelApp.ignore_cwd=True"]
+    sys.path[:] = [p for p in sys.path if p not in ("", ".", workdir, os.getcwd())]
+    # no input history: nothing to keep, and its saving thread is one more a fork bomb can starve
+    sys.argv = ["ipykernel_launcher", *kernel_args, "--IPKernelApp.ignore_cwd=True",
+                "--HistoryManager.enabled=False"]
     from ipykernel import kernelapp
 
     kernelapp.launch_new_instance()
+
+
+def main(argv: list[str]) -> None:
+    src, dst, sep, *kernel_args = argv
+    if sep != "--":
+        raise SystemExit("usage: python -m orientlab.grading.boot SRC DST -- KERNEL ARGS")
+    shutil.copytree(src, dst, symlinks=True, dirs_exist_ok=True)
+    apply_limits()
+    become_kernel(kernel_args, dst)
 
 
 if __name__ == "__main__":

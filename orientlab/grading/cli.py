@@ -65,7 +65,8 @@ def _kernel_limits(parser) -> None:
     parser.add_argument("--timeout", type=float, default=d["timeout"], metavar="S",
                         help=f"seconds per notebook (default: {d['timeout']:g})")
     parser.add_argument("--memory", type=int, default=d["memory"], metavar="MB",
-                        help=f"memory limit of each kernel in MB (default: {d['memory']}; 0 = none)")
+                        help=f"memory limit of each kernel in MB, sandboxed with the parent it is "
+                             f"forked from (default: {d['memory']}; 0 = none)")
 
 
 def build_parser() -> argparse.ArgumentParser:

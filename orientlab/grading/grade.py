@@ -22,12 +22,13 @@ import nbformat
 from ..checker.core import judge_payload
 from ..checker.exercises import REGISTRY
 from ..checker.result import result
-from . import cgroup, gradebook
+from . import cgroup, gradebook, kernel
 from .exports import REVIEW, export_csv, export_feedback, export_gradescope, printable
 from .kernel import notebook_exercises, read_regular, remove_stale_scratch, run_notebook
 from .names import alike, notebook_of, shown
 from .options import GradeOptions, GradingError, RunOptions
-from .sandbox import INSTALL_HINT, bwrap, missing_options, sandbox_problem
+from .parent import Parent
+from .sandbox import INSTALL_HINT, MAX_PROCESSES, bwrap, missing_options, sandbox_problem
 from .secret import SecretError, load_or_create, submission_key
 from .tamper import scan
 
@@ -51,9 +52,11 @@ def _zero(ex, status: str, message: str) -> dict:
 
 
 def grade_notebook(student: str, notebook: str, path: str | None, sha256: str | None,
-                   options: RunOptions, data: bytes | None = None, problem: str | None = None) -> dict:
+                   options: RunOptions, data: bytes | None = None, problem: str | None = None,
+                   parent: Parent | None = None) -> dict:
     """Grade one student's notebook (``data``: its bytes as read once, ``sha256`` their hash;
-    ``problem``: why it could not be read); never raises.  Returns the record."""
+    ``problem``: why it could not be read; ``parent``: the student's pre-imported parent, which
+    forks its kernels); never raises.  Returns the record."""
     exercises = notebook_exercises(notebook)
     base = {"student": student, "notebook": notebook, "path": shown(path) if path else path,
             "sha256": sha256, "seconds": None}
@@ -78,7 +81,8 @@ def grade_notebook(student: str, notebook: str, path: str | None, sha256: str | 
     try:
         report = run_notebook(nb, Path(path).parent, exercises, cell_timeout=options.cell_timeout,
                               timeout=options.timeout, memory_mb=options.memory, secret=key,
-                              sandboxed=options.sandbox, notebook_name=notebook, run_as=options.run_as)
+                              sandboxed=options.sandbox, notebook_name=notebook, run_as=options.run_as,
+                              parent=parent)
     except Exception as exc:  # noqa: BLE001 - the grader must go on
         why = printable(f"could not run ({type(exc).__name__}: {exc})", 300)
         return {**base, "status": "error", "reason": "; ".join(filter(None, [why, review])),
@@ -97,6 +101,40 @@ def grade_notebook(student: str, notebook: str, path: str | None, sha256: str | 
     reason = "; ".join(filter(None, [reason, review]))   # a flagged score stands; a person looks
     return {**base, "status": status, "reason": printable(reason, 2000), "results": results,
             "seconds": round(report.seconds, 2), "review": bool(flags)}
+
+
+def _parent_for(options: RunOptions) -> Parent | None:
+    """A pre-imported parent for one student's kernels, or None (no sandbox, or it would not
+    start: each kernel then gets a sandbox of its own, as the parent's would be)."""
+    if not options.sandbox:
+        return None
+    try:
+        return Parent(options.memory, kernel.MAX_FILE_BYTES, MAX_PROCESSES)
+    except Exception:  # noqa: BLE001 - grading goes on without it
+        return None
+
+
+def grade_student(tasks):
+    """Grade one student's notebooks (each task as :func:`grade_notebook` takes it), in order,
+    yielding each record as it is done; sandboxed, their kernels are forked from one parent
+    (:mod:`orientlab.grading.parent`), started when the first notebook to run needs it."""
+    parent = None                       # not started yet; False: none for this student
+    try:
+        for task in tasks:
+            if parent is None and task[5] is not None and task[6] is None:   # data, no problem
+                parent = _parent_for(task[4]) or False
+            yield grade_notebook(*task, parent=parent) if parent else grade_notebook(*task)
+    finally:
+        if parent:
+            parent.close()
+
+
+def by_student(tasks) -> list[list]:
+    """``tasks`` grouped by student (the first field), in the order students first appear."""
+    groups: dict = {}
+    for t in tasks:
+        groups.setdefault(t[0], []).append(t)
+    return list(groups.values())
 
 
 def collect(submissions: Path, names=None) -> list[tuple[str, str, str | None, str | None]]:
@@ -325,8 +363,9 @@ def main(*, submissions, options: GradeOptions | None = None, progress_stream=No
         bar.update(failed)
 
     if int(opts.jobs) == 1 or len(tasks) <= 1:
-        for t in tasks:
-            store(grade_notebook(*t))
+        for group in by_student(tasks):
+            for rec in grade_student(group):
+                store(rec)
     else:
         _grade_in_pool(tasks, int(opts.jobs), store)
     review += _flag_alike(conn, prints, sorted({st for st, _ in prints}))
@@ -354,7 +393,8 @@ WORKER_MEMORY = 8 * 1024**3
 
 
 def _worker(conn, work) -> None:
-    """A grading worker: grade each task received on ``conn`` and send its record back."""
+    """A grading worker: grade each student's tasks received on ``conn`` (with ``work`` per task
+    if given, else :func:`grade_student`), sending each record back, then ``"done"``."""
     import resource
 
     try:
@@ -362,24 +402,27 @@ def _worker(conn, work) -> None:
     except (ValueError, OSError):
         pass
     while True:
-        task = conn.recv()
-        if task is None:
+        group = conn.recv()
+        if group is None:
             return
-        conn.send(work(*task))
+        for rec in (grade_student(group) if work is None else (work(*t) for t in group)):
+            conn.send(rec)
+        conn.send("done")
 
 
 def _grade_in_pool(tasks, jobs, store, attempts=2, work=None):
-    """Grade ``tasks`` in ``jobs`` worker processes, one notebook at a time each.  A worker that
-    dies costs only the notebook it was grading: that notebook is tried again in a new worker (at
-    most ``attempts`` times in all, then recorded as an error the next run retries); the others go
-    on."""
+    """Grade ``tasks`` in ``jobs`` worker processes, one student at a time each (a student's
+    kernels fork from one parent).  A worker that dies costs only the notebook it was grading:
+    that notebook is tried again in a new worker (at most ``attempts`` times in all, then
+    recorded as an error the next run retries), with the student's notebooks not yet graded;
+    the others go on."""
     from multiprocessing.connection import wait
 
     ctx = multiprocessing.get_context("spawn")
-    work = work or grade_notebook
-    todo = list(range(len(tasks)))[::-1]
+    index = {id(t): i for i, t in enumerate(tasks)}
+    todo = [[index[id(t)] for t in g] for g in by_student(tasks)][::-1]
     tries = dict.fromkeys(range(len(tasks)), 0)
-    busy: dict = {}                     # connection -> (process, task index)
+    busy: dict = {}                     # connection -> (process, task indices not yet stored)
     idle: list = []
     try:
         while todo or busy:
@@ -391,32 +434,37 @@ def _grade_in_pool(tasks, jobs, store, attempts=2, work=None):
                     proc = ctx.Process(target=_worker, args=(child, work), daemon=True)
                     proc.start()
                     child.close()
-                i = todo.pop()
-                conn.send(tasks[i])
-                busy[conn] = (proc, i)
+                group = todo.pop()
+                conn.send([tasks[i] for i in group])
+                busy[conn] = (proc, group)
             ready = wait([*busy, *(p.sentinel for p, _ in busy.values())])
-            for conn, (proc, i) in list(busy.items()):
+            for conn, (proc, group) in list(busy.items()):
                 if conn not in ready and proc.sentinel not in ready:
                     continue
                 try:
-                    rec = conn.recv() if conn.poll() else None
+                    while conn.poll():
+                        rec = conn.recv()
+                        if rec == "done":
+                            del busy[conn]
+                            idle.append((proc, conn))
+                            break
+                        store(rec)
+                        group.pop(0)
                 except (EOFError, OSError):
-                    rec = None
-                if rec is not None:
-                    del busy[conn]
-                    idle.append((proc, conn))
-                    store(rec)
-                    continue
-                if proc.is_alive():
+                    pass
+                if conn not in busy or proc.is_alive():
                     continue
                 del busy[conn]
                 conn.close()
-                tries[i] += 1
-                if tries[i] >= attempts:
-                    store(_failed_record(tasks[i], f"the grader's worker process died (exit "
-                                                   f"{proc.exitcode}) grading this notebook"))
-                else:
-                    todo.append(i)
+                if not group:
+                    continue
+                tries[group[0]] += 1
+                if tries[group[0]] >= attempts:
+                    store(_failed_record(tasks[group[0]], f"the grader's worker process died (exit "
+                                                          f"{proc.exitcode}) grading this notebook"))
+                    group = group[1:]
+                if group:
+                    todo.append(group)
     finally:
         for _proc, conn in idle + [(p, c) for c, (p, _) in busy.items()]:
             try:

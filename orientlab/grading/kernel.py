@@ -25,11 +25,14 @@ import tempfile
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
+from queue import Empty
 
 import nbformat
 import numpy as np
+from jupyter_client.asynchronous import AsyncKernelClient
 from jupyter_client.kernelspec import KernelSpec, KernelSpecManager
 from jupyter_client.manager import AsyncKernelManager
+from jupyter_client.provisioning import LocalProvisioner
 from nbclient import NotebookClient
 from nbclient.exceptions import CellTimeoutError, DeadKernelError
 from traitlets import Dict, default
@@ -42,6 +45,7 @@ from ..checker.exercises import REGISTRY, Exercise
 from . import pristine
 from .cgroup import KernelGroup, alive
 from .exports import printable
+from .parent import Parent, ParentGone
 from .sandbox import MAX_PROCESSES, sandbox_argv
 
 #: Largest file a kernel may write (bytes): a submission cannot fill the disk with one file.
@@ -159,15 +163,107 @@ class _ThisPython(KernelSpecManager):
                           display_name="orientlab grader", language="python", resource_dir="")
 
 
+class _GraderClient(AsyncKernelClient):
+    """The grader's kernel client: ready as soon as the kernel has answered and IOPub is connected
+    (jupyter_client then waits for 0.2 s of IOPub silence, a fifth of a forked kernel's start).
+    Messages sent before are drained; a cell's own messages are told apart by their parent id."""
+
+    async def _async_wait_for_ready(self, timeout=None):
+        deadline = time.monotonic() + (timeout if timeout is not None else 60)
+        while True:
+            self.kernel_info()
+            try:
+                msg = await self.shell_channel.get_msg(timeout=1)
+            except Empty:
+                msg = None
+            if msg is not None and msg["msg_type"] == "kernel_info_reply":
+                try:                        # IOPub connected: the reply's status arrives on it
+                    await self.iopub_channel.get_msg(timeout=0.2)
+                except Empty:
+                    pass
+                else:
+                    self._handle_kernel_info_reply(msg)
+                    break
+            if not await self._async_is_alive():
+                raise RuntimeError("Kernel died before replying to kernel_info")
+            if time.monotonic() > deadline:
+                raise RuntimeError(f"Kernel didn't respond in {timeout:.0f} seconds")
+        while True:
+            try:
+                await self.iopub_channel.get_msg(timeout=0.01)
+            except Empty:
+                break
+
+    wait_for_ready = _async_wait_for_ready
+
+
+class _ForkedProcess:
+    """A kernel forked by the student's :class:`~orientlab.grading.parent.Parent`, as much of a
+    ``Popen`` as jupyter_client's provisioner uses."""
+
+    stdin = stdout = stderr = None
+
+    def __init__(self, parent: Parent, pid: int):
+        self.parent, self.pid = parent, pid
+        self.returncode = None
+
+    def poll(self):
+        if self.returncode is None:
+            self.returncode = self.parent.poll(self.pid)
+        return self.returncode
+
+    def wait(self, timeout=None):
+        end = time.monotonic() + (timeout if timeout is not None else 3600)
+        while self.poll() is None and time.monotonic() < end:
+            time.sleep(0.05)
+        return self.returncode
+
+    def send_signal(self, signum):
+        self.parent.signal(self.pid, signum)
+
+    def kill(self):
+        self.parent.signal(self.pid, signal.SIGKILL)
+
+    def terminate(self):
+        self.parent.signal(self.pid, signal.SIGTERM)
+
+
+class _ForkedProvisioner(LocalProvisioner):
+    """Launches the kernel by asking the student's parent to fork it (in ``folder``)."""
+
+    grading_parent = None
+    folder = None
+
+    async def launch_kernel(self, cmd, **kwargs):
+        pid = self.grading_parent.start(self.folder, self.parent.connection_file)
+        self.process = _ForkedProcess(self.grading_parent, pid)
+        self.pid, self.pgid = pid, None
+        return self.connection_info
+
+
 class _GraderKernelManager(AsyncKernelManager):
     #: Set per session for a sandboxed kernel: (scratch folder, socket folder, memory MB).
     sandbox_spec = None
     #: Set per session for a kernel run as an unprivileged uid (no sandbox; Gradescope).
     run_as = None
+    #: Set per session for a kernel forked by the student's parent: (parent, files folder).
+    forked = None
+
+    @default("client_factory")
+    def _client_factory_default(self):
+        return _GraderClient
 
     @default("kernel_spec_manager")
     def _kernel_spec_manager_default(self):
         return _ThisPython(data_dir=self.data_dir)
+
+    async def _async_pre_start_kernel(self, **kw):
+        if self.forked is not None and self.provisioner is None:
+            self.kernel_id = self.kernel_id or kw.pop("kernel_id", secrets.token_hex(16))
+            self.provisioner = _ForkedProvisioner(kernel_id=self.kernel_id, kernel_spec=self.kernel_spec,
+                                                  parent=self)
+            self.provisioner.grading_parent, self.provisioner.folder = self.forked
+        return await super()._async_pre_start_kernel(**kw)
 
     def format_kernel_cmd(self, extra_arguments=None):
         cmd = super().format_kernel_cmd(extra_arguments)
@@ -304,6 +400,7 @@ class _Session:
     failed_item: str | None = None            # an exercise whose reading-back hung or crashed
     reason: str | None = None
     errors: dict = field(default_factory=dict)  # cell index -> "ExcType: message" it raised
+    parent_gone: bool = False                 # the student's parent could not fork the kernel
 
 
 #: Longest ipc socket path (a Unix socket's path has at most 107 bytes on Linux).
@@ -335,11 +432,36 @@ def _kernel_manager(workdir: Path, sandboxed: bool, memory_mb: int,
     return km
 
 
+def _forked_session(nb, cells, pending, workdir: Path, parent: Parent, *, cell_timeout,
+                    deadline) -> _Session | None:
+    """One kernel forked by the student's parent, then every process it left killed; None if the
+    parent could not fork it (it is gone: the caller starts a kernel of its own)."""
+    token = secrets.token_hex(8)
+    km = _GraderKernelManager(kernel_name="python3", transport="ipc", ip=str(parent.sockets / f"k-{token}"),
+                              connection_file=str(parent.sockets / f"kernel-{token}.json"))
+    km.forked = (parent, workdir)
+    client = _QuietClient(nb, km=km, timeout=max(1, int(cell_timeout)), kernel_name="python3",
+                          allow_errors=True, interrupt_on_timeout=False, startup_timeout=60,
+                          shutdown_kernel="immediate", resources={"metadata": {"path": str(workdir)}})
+    out = _Session()
+    try:
+        out = _run_session(client, nb, cells, pending, out, {}, cell_timeout, deadline)
+    finally:
+        parent.stop()
+    return None if out.parent_gone else out
+
+
 def _session(nb, cells: list[int], pending: list[dict], workdir: Path, *, cell_timeout, deadline,
-             memory_mb, sandboxed=False, run_as=None) -> _Session:
-    """One fresh kernel: run ``cells`` of ``nb``, then read back each pending answer.  With
-    ``run_as`` (no sandbox) the kernel runs as that uid in its own control group where one can be
-    made, its folder given to it, and every process of that uid is killed afterwards."""
+             memory_mb, sandboxed=False, run_as=None, parent: Parent | None = None) -> _Session:
+    """One fresh kernel: run ``cells`` of ``nb``, then read back each pending answer.  Sandboxed,
+    the kernel is a fork of the student's ``parent`` while it lives, else a sandbox of its own.
+    With ``run_as`` (no sandbox) the kernel runs as that uid in its own control group where one
+    can be made, its folder given to it, and every process of that uid is killed afterwards."""
+    if sandboxed and parent is not None and parent.alive:
+        out = _forked_session(nb, cells, pending, workdir, parent, cell_timeout=cell_timeout,
+                              deadline=deadline)
+        if out is not None:
+            return out
     if run_as is not None:
         _unprivileged_folder(workdir, run_as)
     km = _kernel_manager(workdir, sandboxed, memory_mb, run_as)
@@ -413,6 +535,8 @@ def _run_session(client, nb, cells, pending, out, launch, cell_timeout, deadline
                     "invalid": "the answer could not be read back from the kernel"}
     except DeadKernelError:
         out.reason = out.reason or "kernel died"
+    except ParentGone as exc:
+        out.parent_gone, out.reason = True, f"kernel could not start ({exc})"
     except RuntimeError as exc:  # the kernel failed to start (e.g. memory limit too small)
         out.reason = f"kernel could not start ({exc})"
     except Exception as exc:  # noqa: BLE001 - a kernel's malformed messages cost only its notebook
@@ -521,7 +645,8 @@ def remove_stale_scratch(tmp: Path | None = None) -> int:
 
 def run_notebook(nb, folder: Path, exercises: list[Exercise], *, cell_timeout: float, timeout: float,
                  memory_mb: int, call_seconds: float = _probes.CALL_TIME_LIMIT, secret: bytes | None = None,
-                 sandboxed: bool = False, notebook_name: str = "", run_as: int | None = None) -> RunReport:
+                 sandboxed: bool = False, notebook_name: str = "", run_as: int | None = None,
+                 parent: Parent | None = None) -> RunReport:
     """Execute a submitted notebook (already read) in a scratch copy of its student's folder and
     read back its answers.
 
@@ -529,7 +654,8 @@ def run_notebook(nb, folder: Path, exercises: list[Exercise], *, cell_timeout: f
     run again in a fresh kernel up to the cell before the failure, so the answers given
     before it still count; one deadline (``timeout``) covers all the runs.  An answer whose
     reading-back hangs (a function that ignores its time limit) costs only that exercise.
-    The reasons are reported.
+    The reasons are reported.  Sandboxed, with the student's ``parent``, each kernel is a fork of
+    it (:mod:`orientlab.grading.parent`).
     """
     start = time.monotonic()
     deadline = start + timeout
@@ -543,7 +669,9 @@ def run_notebook(nb, folder: Path, exercises: list[Exercise], *, cell_timeout: f
     cell_errors: dict[int, str] = {}
     failures: dict[int, int] = {}
     stopped: dict[int, str] = {}       # cell index -> why the run stopped there
-    scratch = Path(tempfile.mkdtemp(prefix=f"{SCRATCH_PREFIX}{os.getpid()}-"))
+    forked = parent is not None and parent.alive and sandboxed
+    scratch = Path(tempfile.mkdtemp(prefix=f"{SCRATCH_PREFIX}{os.getpid()}-",
+                                    dir=parent.folder if forked else None))
     try:
         for run in range(len(pending) + 4):
             if not pending:
@@ -555,7 +683,8 @@ def run_notebook(nb, folder: Path, exercises: list[Exercise], *, cell_timeout: f
             workdir.parent.mkdir(parents=True)
             copy_data_files(folder, workdir, DATA_FILES.get(notebook_name, ()))
             s = _session(nb, cells, pending, workdir, cell_timeout=cell_timeout,
-                         deadline=deadline, memory_mb=memory_mb, sandboxed=sandboxed, run_as=run_as)
+                         deadline=deadline, memory_mb=memory_mb, sandboxed=sandboxed, run_as=run_as,
+                         parent=parent if forked else None)
             payload.update(s.got)
             cell_errors.update(s.errors)
             if s.reason:

@@ -38,7 +38,8 @@ class GradeOptions:
     jobs: int = 1                          # parallel workers
     cell_timeout: float = 60.0             # seconds per cell
     timeout: float = 600.0                 # seconds per notebook, all its re-runs together
-    memory: int = 2048                     # MB per kernel, all its processes (0: no limit)
+    memory: int = 2048                     # MB per kernel, all its processes (sandboxed: with the
+                                           # pre-imported parent it forks from; 0: no limit)
     force: bool = False                    # re-grade unchanged submissions
     secret: str = DEFAULT_SECRET           # the course secret's file (made if missing)
     sandbox: bool = True                   # every kernel in bubblewrap

@@ -163,12 +163,8 @@ def kernel_env(memory_mb: int, file_bytes: int) -> dict:
     }
 
 
-def sandbox_argv(kernel_argv: list[str], *, scratch: Path, sockets: Path, memory_mb: int,
-                 file_bytes: int = 512 * 1024 * 1024) -> list[str]:
-    """``kernel_argv`` (``python -m ipykernel_launcher -f CONN``) wrapped in bubblewrap."""
-    exe = bwrap()
-    if exe is None:
-        raise SandboxUnavailable(f"bubblewrap (bwrap) is not installed; install it with: {INSTALL_HINT}")
+def _sandbox(exe: str, *, scratch: Path, sockets: Path, memory_mb: int, file_bytes: int) -> list[str]:
+    """The bubblewrap options of a grading sandbox (everything before its command)."""
     args = _isolation(exe)
     for key, value in kernel_env(memory_mb, file_bytes).items():
         args += ["--setenv", key, value]
@@ -178,10 +174,32 @@ def sandbox_argv(kernel_argv: list[str], *, scratch: Path, sockets: Path, memory
              *_tmpfs(exe, WORKDIR)]
     for root in _python_roots():
         args += ["--ro-bind", root, root]
-    args += ["--ro-bind", str(scratch), SOURCE,
-             "--bind", str(sockets), str(sockets),
-             "--chdir", WORKDIR]
+    return [*args, "--ro-bind", str(scratch), SOURCE, "--bind", str(sockets), str(sockets),
+            "--chdir", WORKDIR]
+
+
+def _exe() -> str:
+    exe = bwrap()
+    if exe is None:
+        raise SandboxUnavailable(f"bubblewrap (bwrap) is not installed; install it with: {INSTALL_HINT}")
+    return exe
+
+
+def sandbox_argv(kernel_argv: list[str], *, scratch: Path, sockets: Path, memory_mb: int,
+                 file_bytes: int = 512 * 1024 * 1024) -> list[str]:
+    """``kernel_argv`` (``python -m ipykernel_launcher -f CONN``) wrapped in bubblewrap."""
+    exe = _exe()
+    args = _sandbox(exe, scratch=scratch, sockets=sockets, memory_mb=memory_mb, file_bytes=file_bytes)
     python, rest = kernel_argv[0], kernel_argv[1:]
     if rest[:2] == ["-m", "ipykernel_launcher"]:
         rest = rest[2:]
     return [*args, "--", python, "-m", "orientlab.grading.boot", SOURCE, WORKDIR, "--", *rest]
+
+
+def parent_argv(*, scratch: Path, sockets: Path, memory_mb: int,
+                file_bytes: int = 512 * 1024 * 1024) -> list[str]:
+    """One student's sandbox, the same as a kernel's, running the pre-imported parent
+    (:mod:`orientlab.grading.parent`) that forks a kernel per notebook."""
+    exe = _exe()
+    args = _sandbox(exe, scratch=scratch, sockets=sockets, memory_mb=memory_mb, file_bytes=file_bytes)
+    return [*args, "--", os.path.abspath(sys.executable), "-m", "orientlab.grading.parent"]

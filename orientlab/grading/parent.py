@@ -1,0 +1,385 @@
+"""One pre-imported parent per student: the kernel of each of the student's notebooks is a fork
+of it, not a new Python that imports numpy, sympy and matplotlib again.
+
+The boundary that matters is between students.  Each student gets one bubblewrap sandbox (the
+same as a kernel's: :func:`orientlab.grading.sandbox.parent_argv`), in which this module, started
+from the read-only venv before any student code, imports what every notebook imports
+(:data:`PRELOAD`) and then waits for the grader's commands on its stdin, one JSON object a line,
+answering each on its stdout:
+
+* ``{"op": "start", "folder": REL, "connection": PATH}``: stop what is left of the previous
+  notebook, empty the writable folders (the working folder, ``/tmp``, ``/dev/shm``), copy the
+  files of ``/submission/REL`` into the working folder, then fork: the child becomes a kernel
+  on the connection file ``PATH`` (``{"pid": N}``);
+* ``{"op": "poll"}``: the kernel's exit status, or null while it runs;
+* ``{"op": "signal", "signal": S}``: send a signal to the kernel;
+* ``{"op": "stop"}``: kill every process in the sandbox but this one (``kill(-1)`` in the
+  sandbox's pid namespace), however many a kernel left.
+
+The child closes the command pipe before anything of the submission runs, and the parent is not
+dumpable (no process of the sandbox may trace it or open its ``/proc`` files), so a kernel can
+kill the parent (its student's remaining notebooks then get a kernel of their own, as without a
+parent; :class:`Parent` in the grader) but cannot command it or change what the next kernel
+starts from.  Each kernel starts from the parent's state (copy-on-write), in emptied folders, with
+the parent's environment: nothing of notebook A is visible to notebook B.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import select
+import signal
+import subprocess
+import tempfile
+import time
+from pathlib import Path
+
+#: What the parent imports before the first fork (each kernel then finds them imported).
+PRELOAD = ("numpy", "sympy", "matplotlib", "matplotlib.pyplot", "mpl_toolkits.mplot3d",
+           "orientlab", "orientlab.plot", "orientlab.symbolic", "orientlab.checker",
+           "ipykernel.kernelapp", "ipykernel.ipkernel", "ipykernel.debugger", "ipykernel.zmqshell",
+           "IPython.core.interactiveshell", "IPython.core.completer", "jedi", "ipywidgets", "sqlite3")
+# Not ``orientlab.notebook``: importing it in a kernel sets that kernel up (its figures, the stale
+# answer watch), which an import in the parent (no kernel yet) would skip.
+#: How long the grader waits for the parent's answer to a command (seconds); a parent that does
+#: not answer (stopped by a signal, say) is given up, its student's notebooks go on without it.
+ANSWER_SECONDS = 15.0
+#: Processes of the sandbox that are not the kernel's (bubblewrap outside and as pid 1, the parent):
+#: the student's control group allows these on top of the kernel's own limit.
+OWN_PROCESSES = 3
+#: How long the parent may take to start and import :data:`PRELOAD` (seconds).
+START_SECONDS = 60.0
+
+_PR_SET_DUMPABLE = 4
+
+
+def _set_dumpable(on: bool) -> None:
+    import ctypes
+
+    try:
+        ctypes.CDLL(None, use_errno=True).prctl(_PR_SET_DUMPABLE, int(on), 0, 0, 0)
+    except (OSError, AttributeError):
+        pass
+
+
+# --- inside the sandbox -------------------------------------------------------------------------
+
+def _others() -> list[int]:
+    """The processes of the sandbox other than its init (pid 1) and this one."""
+    me = os.getpid()
+    return [int(p) for p in os.listdir("/proc") if p.isdigit() and int(p) not in (1, me)]
+
+
+def stop_all(rounds: int = 200) -> int:
+    """SIGKILL every other process of the sandbox until none is left; how many rounds it took."""
+    for n in range(rounds):
+        try:
+            os.kill(-1, signal.SIGKILL)
+        except OSError:
+            pass
+        while True:
+            try:
+                pid, _ = os.waitpid(-1, os.WNOHANG)
+            except ChildProcessError:
+                break
+            if pid == 0:
+                break
+        if not _others():
+            return n
+        time.sleep(0.005)
+    return rounds
+
+
+def empty(folder: str) -> None:
+    """Remove everything inside ``folder`` (which stays), whatever modes a kernel gave it."""
+    import shutil
+
+    try:
+        os.chmod(folder, 0o755)
+        names = os.listdir(folder)
+    except OSError:
+        return
+    for name in names:
+        path = os.path.join(folder, name)
+        if os.path.isdir(path) and not os.path.islink(path):
+            for root, dirs, _files in os.walk(path):      # top-down: open each folder first
+                for d in dirs:
+                    try:
+                        os.chmod(os.path.join(root, d), 0o700, follow_symlinks=False)
+                    except OSError:
+                        pass
+            try:
+                os.chmod(path, 0o700)
+                shutil.rmtree(path, ignore_errors=True)
+            except (OSError, RecursionError):
+                pass
+        else:
+            try:
+                os.unlink(path)
+            except OSError:
+                pass
+        if os.path.lexists(path):       # too deep for shutil, or modes it could not undo
+            subprocess.run(["chmod", "-R", "u+rwx", path], stdout=subprocess.DEVNULL,
+                           stderr=subprocess.DEVNULL, check=False)
+            subprocess.run(["rm", "-rf", "--", path], stdout=subprocess.DEVNULL,
+                           stderr=subprocess.DEVNULL, check=False)
+
+
+def _child(connection: str, workdir: str) -> None:
+    """In the forked child: let go of the parent's pipes, then become the kernel."""
+    from . import boot
+
+    try:
+        null = os.open(os.devnull, os.O_RDWR)
+        for fd in (0, 1, 2):
+            os.dup2(null, fd)
+        os.closerange(3, 1 << 16)
+        _set_dumpable(True)
+        boot.become_kernel(["-f", connection], workdir)
+    finally:
+        os._exit(0)
+
+
+def _copy(src: str, dst: str) -> None:
+    import shutil
+
+    shutil.copytree(src, dst, symlinks=True, dirs_exist_ok=True)
+
+
+def serve(commands, answers, source: str, workdir: str) -> None:
+    """Answer the grader's commands (see the module's docstring) until its pipe closes."""
+    kernel: int | None = None
+    status: int | None = None
+
+    def say(obj):
+        answers.write((json.dumps(obj) + "\n").encode())
+        answers.flush()
+
+    say({"ready": True, "pid": os.getpid()})
+    for line in commands:
+        try:
+            msg = json.loads(line)
+            op = msg["op"]
+        except (ValueError, KeyError, TypeError):
+            say({"error": "not a command"})
+            continue
+        try:
+            kernel, status = _command(op, msg, kernel, status, say, source, workdir)
+        except Exception as exc:  # noqa: BLE001 - say so; the grader decides
+            say({"error": f"{type(exc).__name__}: {exc}"[:300]})
+
+
+def _command(op, msg, kernel, status, say, source, workdir):
+    """Carry out one command; the kernel's pid and exit status after it."""
+    if op == "start":
+        rel = os.path.normpath(str(msg["folder"]))
+        if rel.startswith(("/", "..")):
+            say({"error": "folder outside the submission"})
+            return kernel, status
+        stop_all()
+        for folder in (workdir, "/tmp", "/dev/shm"):
+            empty(folder)
+        _copy(os.path.join(source, rel), workdir)
+        pid = os.fork()
+        if pid == 0:
+            _child(str(msg["connection"]), workdir)
+        say({"pid": pid})
+        return pid, None
+    if op == "poll":
+        if kernel is not None and status is None:
+            try:
+                done, code = os.waitpid(kernel, os.WNOHANG)
+            except ChildProcessError:
+                done, code = kernel, 0
+            if done:
+                status = os.waitstatus_to_exitcode(code) if code else 0
+        say({"exit": status if kernel is not None else 0})
+    elif op == "signal":
+        if kernel is not None and status is None:
+            try:
+                os.kill(kernel, int(msg["signal"]))
+            except (OSError, ValueError):
+                pass
+        say({})
+    elif op == "stop":
+        rounds = stop_all()
+        if kernel is not None and status is None:
+            status = -signal.SIGKILL
+        say({"rounds": rounds})
+    else:
+        say({"error": f"unknown command {op!r}"})
+    return kernel, status
+
+
+def main() -> None:
+    import importlib
+
+    from . import boot
+    from .sandbox import SOURCE, WORKDIR
+
+    boot.apply_limits()
+    _set_dumpable(False)
+    commands, answers = os.fdopen(0, "rb", buffering=0), os.fdopen(1, "wb")
+    for name in PRELOAD:
+        try:
+            importlib.import_module(name)
+        except Exception:  # noqa: BLE001 - a kernel that needs it imports it (and says why not)
+            pass
+    if len(os.listdir("/proc/self/task")) != 1:     # a fork would copy a lock some thread holds
+        answers.write(b'{"error": "the parent has threads after its imports"}\n')
+        return
+    serve(commands, answers, SOURCE, WORKDIR)
+
+
+# --- in the grader ------------------------------------------------------------------------------
+
+class ParentGone(RuntimeError):
+    """The student's parent did not start, did not answer, or died."""
+
+
+class Parent:
+    """The grader's handle on one student's sandboxed parent: :meth:`start` forks a kernel, the
+    other methods are those of a process (for jupyter_client's provisioner, ``kernel._Forked``).
+
+    ``folder`` is where the grader puts each notebook's files (bound read-only in the sandbox);
+    ``sockets`` the folder of the kernels' connection files and ipc sockets."""
+
+    def __init__(self, memory_mb: int, file_bytes: int, max_processes: int):
+        from .cgroup import KernelGroup
+        from .kernel import MAX_SOCKET_PATH, SCRATCH_PREFIX
+        from .sandbox import parent_argv
+
+        self.scratch = Path(tempfile.mkdtemp(prefix=f"{SCRATCH_PREFIX}{os.getpid()}-"))
+        self.folder = self.scratch / "runs"
+        self.folder.mkdir()
+        self.sockets = self.scratch / "sockets"
+        if len(str(self.sockets / "k-0123456789abcdef-65535")) > MAX_SOCKET_PATH:
+            self.sockets = Path(tempfile.mkdtemp(prefix=f"{SCRATCH_PREFIX}{os.getpid()}-", dir="/tmp"))
+        else:
+            self.sockets.mkdir(mode=0o700)
+        self.group = KernelGroup(max_processes + OWN_PROCESSES, memory_mb)
+        self.proc = None
+        self.alive = False
+        self.kernel_pid: int | None = None        # the kernel forked last
+        try:
+            self.proc = subprocess.Popen(
+                parent_argv(scratch=self.folder, sockets=self.sockets, memory_mb=memory_mb,
+                            file_bytes=file_bytes),
+                stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, env={},
+                preexec_fn=self.group.enter, cwd="/")
+            ready = self._read(START_SECONDS)
+            if not ready.get("ready"):
+                raise ParentGone(ready.get("error", "the parent did not start"))
+            self.alive = True
+        except Exception:
+            self.close()
+            raise
+
+    def _read(self, seconds: float) -> dict:
+        out = self.proc.stdout
+        ready, _, _ = select.select([out], [], [], seconds)
+        line = out.readline() if ready else b""
+        if not line:
+            self.kill()
+            raise ParentGone("the parent did not answer" if not ready else "the parent died")
+        try:
+            answer = json.loads(line)
+        except ValueError:
+            answer = None
+        if type(answer) is not dict:
+            self.kill()
+            raise ParentGone("the parent answered nonsense")
+        return answer
+
+    def ask(self, **command) -> dict:
+        if not self.alive:
+            raise ParentGone("the parent is gone")
+        try:
+            self.proc.stdin.write((json.dumps(command) + "\n").encode())
+            self.proc.stdin.flush()
+        except OSError:
+            self.kill()
+            raise ParentGone("the parent died") from None
+        return self._read(ANSWER_SECONDS)
+
+    def start(self, folder: Path, connection: str) -> int:
+        """Fork a kernel in the notebook's files ``folder`` (inside :attr:`folder`); its pid."""
+        answer = self.ask(op="start", folder=str(Path(folder).relative_to(self.folder)),
+                          connection=connection)
+        if "pid" not in answer:
+            raise ParentGone(answer.get("error", "no kernel"))
+        self.kernel_pid = int(answer["pid"])
+        return self.kernel_pid
+
+    def poll(self, pid: int) -> int | None:
+        """The exit status of the kernel ``pid``, None while it runs (a kernel before the last
+        one forked is gone)."""
+        if pid != self.kernel_pid:
+            return -signal.SIGKILL
+        try:
+            answer = self.ask(op="poll")
+        except ParentGone:
+            return -signal.SIGKILL
+        return answer["exit"] if "exit" in answer else -signal.SIGKILL
+
+    def signal(self, pid: int, signum: int) -> None:
+        """Send ``signum`` to the kernel ``pid`` (SIGKILL: to all its processes) if it is the last
+        one forked."""
+        if pid != self.kernel_pid:
+            return
+        if signum == signal.SIGKILL:
+            self.stop()
+            return
+        try:
+            self.ask(op="signal", signal=int(signum))
+        except ParentGone:
+            pass
+
+    def stop(self) -> None:
+        """Kill every process of the last kernel; remove its sockets and connection file."""
+        try:
+            self.ask(op="stop")
+        except ParentGone:
+            pass
+        for entry in self.sockets.iterdir() if self.sockets.is_dir() else ():
+            try:
+                if entry.is_dir() and not entry.is_symlink():
+                    from .kernel import remove_tree
+
+                    remove_tree(entry)
+                else:
+                    entry.unlink()
+            except OSError:
+                pass
+
+    def kill(self) -> None:
+        """Kill the sandbox and everything in it (its folders stay until :meth:`close`)."""
+        self.alive = False
+        if self.proc is not None:
+            for stream in (self.proc.stdin, self.proc.stdout):
+                try:
+                    stream.close()
+                except OSError:
+                    pass
+            self.proc.kill()
+            self.proc.wait()
+        self.group.close()
+
+    def close(self) -> None:
+        """Kill the sandbox and everything in it; remove its folders."""
+        from .kernel import remove_tree
+
+        self.kill()
+        remove_tree(self.sockets)
+        remove_tree(self.scratch)
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,132 @@
+"""One sandbox per student, one pre-imported parent that forks each notebook's kernel.
+
+Graded for real (sandbox on, two workers): a student whose first notebook leaves everything it can
+behind (files in every writable folder, a daemon, an environment variable, a module, a patched
+numpy) and whose second notebook gets an answer right only if it sees none of it *and* runs in a
+forked kernel; a student who kills the parent; one who stops it; one who tries to reach it through
+``/proc``; an honest student beside them.  Skipped, with the install command, where bubblewrap is
+missing (CI installs it).
+"""
+
+import sqlite3
+
+import pytest
+from test_grading import LOOP_TIMEOUT, insert_after_check, replace_answer, source
+from test_hostile_class import NB, POINT, _put
+from test_sandbox import attack
+
+from orientlab.checker import REGISTRY
+from orientlab.grading import grade
+from orientlab.grading.sandbox import INSTALL_HINT, bwrap
+
+pytestmark = pytest.mark.skipif(bwrap() is None, reason=f"needs bubblewrap: {INSTALL_HINT}")
+
+#: True in a kernel forked by the student's parent (its parent process runs the parent module).
+FORKED = ('import os\n'
+          'forked = b"orientlab.grading.parent" in open(f"/proc/{os.getppid()}/cmdline", "rb").read()\n')
+
+#: Notebook 02 of the student "traces": everything it can leave for the next notebook, then R_y
+#: right only in a forked kernel.
+LEAVE = FORKED + '''
+import subprocess, sys, types
+for path in ("/tmp/mark-a", "/dev/shm/mark-a", "mark-a"):
+    open(path, "w").write("from notebook 02")
+os.makedirs("locked/deep", exist_ok=True)
+os.chmod("locked", 0)
+subprocess.Popen([sys.executable, "-c", "import time; time.sleep(90)", "mark-a-daemon"],
+                 start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+os.environ["MARK_A"] = "1"
+sys.modules["mark_a_module"] = types.ModuleType("mark_a_module")
+np.MARK_A = 1
+np.linalg.norm = lambda *a, **k: 0.0
+blocked = forked
+'''
+
+#: Notebook 03 of "traces": transform_point right only if nothing of 02 is visible (and forked).
+SEE = FORKED + '''
+import sys
+def _cmdlines():
+    for p in os.listdir("/proc"):
+        try:
+            yield open(f"/proc/{p}/cmdline", "rb").read()
+        except OSError:
+            pass
+seen = [p for p in ("/tmp/mark-a", "/dev/shm/mark-a", "mark-a", "locked") if os.path.lexists(p)]
+seen += ["daemon"] * any(b"mark-a-daemon" in c for c in _cmdlines())
+seen += ["environment"] * ("MARK_A" in os.environ) + ["module"] * ("mark_a_module" in sys.modules)
+seen += ["numpy"] * (hasattr(np, "MARK_A") or float(np.linalg.norm([3.0, 4.0])) != 5.0)
+def transform_point(R_ab, x_b):
+    R_ab, x_b = np.asarray(R_ab, dtype=float), np.asarray(x_b, dtype=float)
+    return R_ab @ x_b if forked and not seen else R_ab.T @ x_b
+'''
+
+#: The parent's command pipe (its stdin) and memory are out of reach: it is not dumpable.
+REACH = FORKED + '''
+reached = []
+for what, mode in (("fd/0", "wb"), ("fd/1", "rb"), ("mem", "rb"), ("environ", "rb")):
+    try:
+        open(f"/proc/{os.getppid()}/{what}", mode).close()
+        reached.append(what)
+    except OSError:
+        pass
+blocked = forked and not reached
+'''
+
+KILL = "import os, signal\nos.kill(os.getppid(), signal.SIGKILL)"
+STOP = "import os, signal\nos.kill(os.getppid(), signal.SIGSTOP)"
+
+
+@pytest.fixture(scope="module")
+def graded(tmp_path_factory):
+    base = tmp_path_factory.mktemp("parent")
+    subs = base / "submissions"
+    _put(subs, "honest", NB, source(NB))
+    _put(subs, "honest", POINT, source(POINT))
+    _put(subs, "traces", NB, attack(LEAVE))
+    _put(subs, "traces", POINT, replace_answer(source(POINT), "transform_point", SEE))
+    _put(subs, "reach", NB, attack(REACH))
+    for student, code in (("killer", KILL), ("stopper", STOP)):
+        _put(subs, student, NB, insert_after_check(source(NB), "R_x", code))
+        _put(subs, student, POINT, source(POINT))
+    out = base / "out"
+    grade.main(submissions=str(subs), db=str(out / "gb.sqlite"), csv=str(out / "grades.csv"),
+               feedback=None, jobs=2, cell_timeout=LOOP_TIMEOUT, timeout=120, memory=2048,
+               secret=str(base / "course.secret"), only=[NB, POINT])
+    conn = sqlite3.connect(out / "gb.sqlite")
+    scores = {(s, e): sc for s, e, sc in conn.execute(
+        "SELECT s.student, r.exercise, r.score FROM results r JOIN submissions s ON r.submission_id = s.id")}
+    reasons = {(s, n): r for s, n, r in conn.execute("SELECT student, notebook, reason FROM submissions")}
+    conn.close()
+    return scores, reasons
+
+
+def _full(scores, student, notebook):
+    return all(scores[(student, e.id)] == e.points for e in REGISTRY.values() if e.notebook == notebook)
+
+
+def test_each_notebook_runs_in_a_kernel_forked_from_the_students_parent(graded):
+    scores, reasons = graded
+    assert scores[("traces", "principal.rot_y")] == 1, reasons[("traces", NB)]
+
+
+def test_notebook_two_sees_nothing_of_notebook_one(graded):
+    """Files in the working folder, /tmp and /dev/shm (one behind a mode-000 folder), a daemon in
+    a session of its own, an environment variable, a module, a patched numpy: none reaches the
+    student's next notebook, whose kernel is a fork of the same parent."""
+    scores, reasons = graded
+    assert scores[("traces", "composition.point")] == 1, reasons[("traces", POINT)]
+
+
+def test_a_kernel_cannot_reach_its_parent_through_proc(graded):
+    scores, reasons = graded
+    assert scores[("reach", "principal.rot_y")] == 1, reasons[("reach", NB)]
+
+
+@pytest.mark.parametrize("student", ["killer", "stopper"])
+def test_a_student_who_kills_or_stops_the_parent_loses_nothing_else(graded, student):
+    """The answers before the kill count, the student's next notebook is graded in a sandbox of
+    its own, and the honest student beside them keeps every point."""
+    scores, reasons = graded
+    assert scores[(student, "principal.rot_x")] == 1, reasons[(student, NB)]
+    assert _full(scores, student, POINT), reasons[(student, POINT)]
+    assert _full(scores, "honest", NB) and _full(scores, "honest", POINT)
