@@ -35,6 +35,17 @@ os.makedirs("locked/deep", exist_ok=True)
 os.chmod("locked", 0)
 subprocess.Popen([sys.executable, "-c", "import time; time.sleep(90)", "mark-a-daemon"],
                  start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+for path in ("/mark-a", "/etc/mark-a", "/home/mark-a", "/dev/mark-a"):   # read-only: refused
+    try:
+        open(path, "w").write("from notebook 02")
+    except OSError:
+        pass
+os.makedirs("/tmp/a", exist_ok=True)
+os.symlink("/", "/tmp/a/l")
+import ctypes
+ctypes.CDLL(None).shmget(0x4D41524B, 4096, 0o1600)          # a System V segment, IPC_CREAT
+connection = sys.argv[sys.argv.index("-f") + 1]
+os.chmod(os.path.dirname(connection), 0)                    # the socket folder, closed
 os.environ["MARK_A"] = "1"
 sys.modules["mark_a_module"] = types.ModuleType("mark_a_module")
 np.MARK_A = 1
@@ -51,7 +62,9 @@ def _cmdlines():
             yield open(f"/proc/{p}/cmdline", "rb").read()
         except OSError:
             pass
-seen = [p for p in ("/tmp/mark-a", "/dev/shm/mark-a", "mark-a", "locked") if os.path.lexists(p)]
+seen = [p for p in ("/tmp/mark-a", "/dev/shm/mark-a", "mark-a", "locked", "/tmp/a", "/mark-a",
+                    "/etc/mark-a", "/home/mark-a", "/dev/mark-a") if os.path.lexists(p)]
+seen += ["shared memory"] * (len(open("/proc/sysvipc/shm").read().splitlines()) > 1)
 seen += ["daemon"] * any(b"mark-a-daemon" in c for c in _cmdlines())
 seen += ["environment"] * ("MARK_A" in os.environ) + ["module"] * ("mark_a_module" in sys.modules)
 seen += ["numpy"] * (hasattr(np, "MARK_A") or float(np.linalg.norm([3.0, 4.0])) != 5.0)
@@ -110,9 +123,10 @@ def test_each_notebook_runs_in_a_kernel_forked_from_the_students_parent(graded):
 
 
 def test_notebook_two_sees_nothing_of_notebook_one(graded):
-    """Files in the working folder, /tmp and /dev/shm (one behind a mode-000 folder), a daemon in
-    a session of its own, an environment variable, a module, a patched numpy: none reaches the
-    student's next notebook, whose kernel is a fork of the same parent."""
+    """Files in the working folder, /tmp and /dev/shm (one behind a mode-000 folder, one a symlink
+    to /), files tried in /, /etc, /home and /dev, a System V shared-memory segment, a daemon in a
+    session of its own, an environment variable, a module, a patched numpy, the socket folder's
+    mode: none reaches the student's next notebook, whose kernel is a fork of the same parent."""
     scores, reasons = graded
     assert scores[("traces", "composition.point")] == 1, reasons[("traces", POINT)]
 

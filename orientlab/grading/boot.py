@@ -24,7 +24,7 @@ def _limit(which, value):
 
 def apply_limits() -> None:
     """The limits the sandbox's environment names (``ORIENTLAB_BOOT_*``, removed from it): address
-    space per process, processes, file size, no core dumps."""
+    space per process, processes, file size; no core dumps, no POSIX message queues."""
     memory_mb = int(os.environ.pop("ORIENTLAB_BOOT_MEMORY_MB", "0") or 0)
     nproc = int(os.environ.pop("ORIENTLAB_BOOT_NPROC", "64"))
     fsize = int(os.environ.pop("ORIENTLAB_BOOT_FSIZE", str(512 * 1024 * 1024)))
@@ -33,6 +33,7 @@ def apply_limits() -> None:
     _limit(resource.RLIMIT_NPROC, nproc)
     _limit(resource.RLIMIT_CORE, 0)
     _limit(resource.RLIMIT_FSIZE, fsize)
+    _limit(resource.RLIMIT_MSGQUEUE, 0)   # POSIX message queues outlive a kernel, unseen: none
 
 
 def become_kernel(kernel_args: list[str], workdir: str) -> None:

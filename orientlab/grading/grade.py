@@ -410,6 +410,14 @@ def _worker(conn, work) -> None:
         conn.send("done")
 
 
+def _start_worker(ctx, work):
+    conn, child = ctx.Pipe()
+    proc = ctx.Process(target=_worker, args=(child, work), daemon=True)
+    proc.start()
+    child.close()
+    return proc, conn
+
+
 def _grade_in_pool(tasks, jobs, store, attempts=2, work=None):
     """Grade ``tasks`` in ``jobs`` worker processes, one student at a time each (a student's
     kernels fork from one parent).  A worker that dies costs only the notebook it was grading:
@@ -427,15 +435,15 @@ def _grade_in_pool(tasks, jobs, store, attempts=2, work=None):
     try:
         while todo or busy:
             while todo and len(busy) < jobs:
-                if idle:
-                    proc, conn = idle.pop()
-                else:
-                    conn, child = ctx.Pipe()
-                    proc = ctx.Process(target=_worker, args=(child, work), daemon=True)
-                    proc.start()
-                    child.close()
+                proc, conn = idle.pop() if idle else _start_worker(ctx, work)
                 group = todo.pop()
-                conn.send([tasks[i] for i in group])
+                try:
+                    conn.send([tasks[i] for i in group])
+                except OSError:             # an idle worker that died: a new one, no try lost
+                    conn.close()
+                    proc.join(timeout=5)
+                    todo.append(group)
+                    continue
                 busy[conn] = (proc, group)
             ready = wait([*busy, *(p.sentinel for p, _ in busy.values())])
             for conn, (proc, group) in list(busy.items()):

@@ -91,6 +91,24 @@ def stop_all(rounds: int = 200) -> int:
     return rounds
 
 
+def _quiet(argv: list[str]) -> None:
+    subprocess.run(argv, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
+                   stderr=subprocess.DEVNULL, check=False)
+
+
+def _open_up(path: str) -> None:
+    """Give every folder under ``path`` (``path`` first, never through a symlink) mode 0700."""
+    os.chmod(path, 0o700)
+    for root, dirs, _files in os.walk(path):          # top-down: each folder opened before entered
+        for d in dirs:
+            full = os.path.join(root, d)
+            if not os.path.islink(full):
+                try:
+                    os.chmod(full, 0o700)
+                except OSError:
+                    pass
+
+
 def empty(folder: str) -> None:
     """Remove everything inside ``folder`` (which stays), whatever modes a kernel gave it."""
     import shutil
@@ -102,28 +120,44 @@ def empty(folder: str) -> None:
         return
     for name in names:
         path = os.path.join(folder, name)
-        if os.path.isdir(path) and not os.path.islink(path):
-            for root, dirs, _files in os.walk(path):      # top-down: open each folder first
-                for d in dirs:
-                    try:
-                        os.chmod(os.path.join(root, d), 0o700, follow_symlinks=False)
-                    except OSError:
-                        pass
-            try:
-                os.chmod(path, 0o700)
+        try:
+            if os.path.isdir(path) and not os.path.islink(path):
+                _open_up(path)
                 shutil.rmtree(path, ignore_errors=True)
-            except (OSError, RecursionError):
-                pass
-        else:
-            try:
+            else:
                 os.unlink(path)
-            except OSError:
-                pass
+        except Exception:  # noqa: BLE001 - RecursionError, odd modes: the fallback below
+            pass
         if os.path.lexists(path):       # too deep for shutil, or modes it could not undo
-            subprocess.run(["chmod", "-R", "u+rwx", path], stdout=subprocess.DEVNULL,
-                           stderr=subprocess.DEVNULL, check=False)
-            subprocess.run(["rm", "-rf", "--", path], stdout=subprocess.DEVNULL,
-                           stderr=subprocess.DEVNULL, check=False)
+            _quiet(["chmod", "-R", "u+rwx", path])
+            _quiet(["rm", "-rf", "--", path])
+
+
+#: ``/proc/sysvipc`` table -> the libc call and argument count that removes one of its objects.
+_IPC_TABLES = {"shm": ("shmctl", 3), "msg": ("msgctl", 3), "sem": ("semctl", 4)}
+_IPC_RMID = 0
+
+
+def remove_ipc() -> int:
+    """Remove every System V shared-memory segment, message queue and semaphore set of the
+    sandbox's ipc namespace (a kernel's processes are gone, these would stay); how many."""
+    import ctypes
+
+    libc = ctypes.CDLL(None, use_errno=True)
+    removed = 0
+    for table, (call, nargs) in _IPC_TABLES.items():
+        try:
+            with open(f"/proc/sysvipc/{table}") as f:
+                rows = f.read().splitlines()[1:]
+        except OSError:
+            continue
+        for row in rows:
+            fields = row.split()
+            if len(fields) < 2 or not fields[1].isdigit():
+                continue
+            args = [int(fields[1]), _IPC_RMID] if nargs == 3 else [int(fields[1]), 0, _IPC_RMID]
+            removed += getattr(libc, call)(*args, None) == 0
+    return removed
 
 
 def _child(connection: str, workdir: str) -> None:
@@ -178,6 +212,10 @@ def _command(op, msg, kernel, status, say, source, workdir):
             say({"error": "folder outside the submission"})
             return kernel, status
         stop_all()
+        if _others():
+            say({"error": "processes of the last kernel could not be stopped"})
+            return kernel, status
+        remove_ipc()
         for folder in (workdir, "/tmp", "/dev/shm"):
             empty(folder)
         _copy(os.path.join(source, rel), workdir)
@@ -220,7 +258,12 @@ def main() -> None:
 
     boot.apply_limits()
     _set_dumpable(False)
-    commands, answers = os.fdopen(0, "rb", buffering=0), os.fdopen(1, "wb")
+    # the pipes to the grader on descriptors of their own (not inherited by anything it runs);
+    # 0 and 1 are /dev/null, so neither a stray print nor a program started here reaches them
+    commands, answers = os.fdopen(os.dup(0), "rb", buffering=0), os.fdopen(os.dup(1), "wb")
+    null = os.open(os.devnull, os.O_RDWR)
+    os.dup2(null, 0)
+    os.dup2(null, 1)
     for name in PRELOAD:
         try:
             importlib.import_module(name)
@@ -308,6 +351,7 @@ class Parent:
         answer = self.ask(op="start", folder=str(Path(folder).relative_to(self.folder)),
                           connection=connection)
         if "pid" not in answer:
+            self.kill()
             raise ParentGone(answer.get("error", "no kernel"))
         self.kernel_pid = int(answer["pid"])
         return self.kernel_pid
@@ -337,21 +381,23 @@ class Parent:
             pass
 
     def stop(self) -> None:
-        """Kill every process of the last kernel; remove its sockets and connection file."""
+        """Kill every process of the last kernel; remove its sockets and connection file (the
+        parent is given up where that fails: a kernel may have changed the folder's mode)."""
+        from .kernel import remove_tree
+
         try:
             self.ask(op="stop")
         except ParentGone:
             pass
-        for entry in self.sockets.iterdir() if self.sockets.is_dir() else ():
-            try:
+        try:
+            os.chmod(self.sockets, 0o700)
+            for entry in self.sockets.iterdir():
                 if entry.is_dir() and not entry.is_symlink():
-                    from .kernel import remove_tree
-
                     remove_tree(entry)
                 else:
                     entry.unlink()
-            except OSError:
-                pass
+        except OSError:
+            self.kill()
 
     def kill(self) -> None:
         """Kill the sandbox and everything in it (its folders stay until :meth:`close`)."""

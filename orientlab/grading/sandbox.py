@@ -1,6 +1,8 @@
-"""The sandbox every grading kernel runs in: bubblewrap (``bwrap``), one per submitted notebook.
+"""The sandbox every grading kernel runs in: bubblewrap (``bwrap``), one per student, in which the
+pre-imported parent forks each notebook's kernel (``parent_argv``, :mod:`orientlab.grading.parent`);
+where the parent cannot serve, one per notebook (``sandbox_argv``).
 
-What the kernel gets (``sandbox_argv``):
+What the kernel gets:
 
 * its own user, pid, network, ipc, uts and cgroup namespaces (``--unshare-all``), uid and gid
   65534 inside, all capabilities dropped, no further user namespaces, a new session (no
@@ -8,20 +10,21 @@ What the kernel gets (``sandbox_argv``):
 * no network at all: the kernel talks to the grader over **ipc** sockets in a private socket
   folder bound into the sandbox (TCP on 127.0.0.1 does not cross ``--unshare-net``);
 * read-only: ``/usr`` (and the ``/bin``, ``/lib`` links), the Python installation, the virtual
-  environment and the ``orientlab`` package; nothing else of the machine: no home, no instructor
-  files, no other submissions, no gradebook;
+  environment and the ``orientlab`` package, and the sandbox's own root and ``/dev``; nothing else
+  of the machine: no home, no instructor files, no other submissions, no gradebook;
 * writable: a size-limited private tmpfs for ``/tmp``, one for ``/dev/shm`` and one for the
   working folder ``/home/student``, into which :mod:`orientlab.grading.boot` copies the
   assignment's data files from the scratch folder (bound read-only) before the kernel starts;
   the working folder is not on ``sys.path`` (a file written there shadows no module);
 * limits set inside the namespace by the boot: processes (``RLIMIT_NPROC``), address space per
-  process (``RLIMIT_AS``), file size, no core dumps; an environment reduced to what a kernel needs
+  process (``RLIMIT_AS``), file size, no core dumps, no POSIX message queues; an environment
+  reduced to what a kernel needs
   (a fresh ``IPYTHONDIR``, so no startup files; no ``JPY_PARENT_PID``, which inside a pid
   namespace would make ipykernel exit).
 
-Memory is limited per process (``RLIMIT_AS``), not for the kernel's processes together: the
-grader does not create cgroups, so a kernel with ``NPROC`` processes can use up to that many times
-the limit (README, threat model).
+Memory, processes and CPU of all the sandbox's processes together are limited by its control
+group where the grader may create one (:mod:`orientlab.grading.cgroup`); elsewhere only per
+process (README, threat model).
 """
 
 from __future__ import annotations
@@ -110,7 +113,8 @@ def sandbox_problem() -> str | None:
     if exe is None:
         return f"bubblewrap (bwrap) is not installed; install it with: {INSTALL_HINT}"
     argv = [*_isolation(exe), *_system_binds(), "--proc", "/proc", "--dev", "/dev",
-            *_tmpfs(exe, "/tmp"), *_tmpfs(exe, WORKDIR), "--chdir", WORKDIR, "--", "/bin/sh", "-c", "true"]
+            *_tmpfs(exe, "/tmp"), *_tmpfs(exe, WORKDIR), "--remount-ro", "/", "--remount-ro", "/dev",
+            "--chdir", WORKDIR, "--", "/bin/sh", "-c", "true"]
     try:
         probe = subprocess.run(argv, capture_output=True, text=True, timeout=60)
     except (OSError, subprocess.SubprocessError) as exc:
@@ -174,8 +178,10 @@ def _sandbox(exe: str, *, scratch: Path, sockets: Path, memory_mb: int, file_byt
              *_tmpfs(exe, WORKDIR)]
     for root in _python_roots():
         args += ["--ro-bind", root, root]
+    # the sandbox's own root and /dev read-only (non-recursive: /tmp, /dev/shm, the working folder
+    # and the socket folder stay writable), so nothing is left in /, /etc, /home or /dev
     return [*args, "--ro-bind", str(scratch), SOURCE, "--bind", str(sockets), str(sockets),
-            "--chdir", WORKDIR]
+            "--remount-ro", "/", "--remount-ro", "/dev", "--chdir", WORKDIR]
 
 
 def _exe() -> str:
