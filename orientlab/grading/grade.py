@@ -103,30 +103,61 @@ def grade_notebook(student: str, notebook: str, path: str | None, sha256: str | 
             "seconds": round(report.seconds, 2), "review": bool(flags)}
 
 
-def _parent_for(options: RunOptions) -> Parent | None:
-    """A pre-imported parent for one student's kernels, or None (no sandbox, or it would not
-    start: each kernel then gets a sandbox of its own, as the parent's would be)."""
-    if not options.sandbox:
-        return None
-    try:
-        return Parent(options.memory, kernel.MAX_FILE_BYTES, MAX_PROCESSES)
-    except Exception:  # noqa: BLE001 - grading goes on without it
-        return None
+class Parents:
+    """The pre-imported parents of one grading process, one student's at a time.  With ``ahead``,
+    the next student's is started as soon as this student's is taken, so that its imports run
+    while this student's notebooks are graded (on the idle core at ``--jobs 1``)."""
+
+    def __init__(self):
+        self._next: Parent | None = None
+
+    @staticmethod
+    def _launch(options: RunOptions) -> Parent | None:
+        try:
+            return Parent(options.memory, kernel.MAX_FILE_BYTES, MAX_PROCESSES, wait=False)
+        except Exception:  # noqa: BLE001 - grading goes on without it
+            return None
+
+    def take(self, options: RunOptions, ahead: bool = False) -> Parent | None:
+        """A parent for one student's kernels, or None (no sandbox, or it would not start: each
+        kernel then gets a sandbox of its own, as the parent's would be)."""
+        if not options.sandbox:
+            return None
+        parent, self._next = self._next, None
+        parent = parent or self._launch(options)
+        if parent is not None:
+            try:
+                parent.wait_ready()
+            except Exception:  # noqa: BLE001 - it removed itself
+                parent = None
+        if ahead:
+            self._next = self._launch(options)
+        return parent
+
+    def close(self) -> None:
+        if self._next is not None:
+            self._next.close()
+            self._next = None
 
 
-def grade_student(tasks):
+def grade_student(tasks, parents: Parents | None = None, ahead: bool = False):
     """Grade one student's notebooks (each task as :func:`grade_notebook` takes it), in order,
     yielding each record as it is done; sandboxed, their kernels are forked from one parent
-    (:mod:`orientlab.grading.parent`), started when the first notebook to run needs it."""
-    parent = None                       # not started yet; False: none for this student
+    (:mod:`orientlab.grading.parent`), taken from ``parents`` when the first notebook to run needs
+    it (``ahead``: another student follows)."""
+    own = parents is None
+    parents = parents or Parents()
+    parent = None                       # not taken yet; False: none for this student
     try:
         for task in tasks:
             if parent is None and task[5] is not None and task[6] is None:   # data, no problem
-                parent = _parent_for(task[4]) or False
+                parent = parents.take(task[4], ahead) or False
             yield grade_notebook(*task, parent=parent) if parent else grade_notebook(*task)
     finally:
         if parent:
             parent.close()
+        if own:
+            parents.close()
 
 
 def by_student(tasks) -> list[list]:
@@ -363,9 +394,13 @@ def main(*, submissions, options: GradeOptions | None = None, progress_stream=No
         bar.update(failed)
 
     if int(opts.jobs) == 1 or len(tasks) <= 1:
-        for group in by_student(tasks):
-            for rec in grade_student(group):
-                store(rec)
+        groups, parents = by_student(tasks), Parents()
+        try:
+            for k, group in enumerate(groups):
+                for rec in grade_student(group, parents, ahead=k + 1 < len(groups)):
+                    store(rec)
+        finally:
+            parents.close()
     else:
         _grade_in_pool(tasks, int(opts.jobs), store)
     review += _flag_alike(conn, prints, sorted({st for st, _ in prints}))
@@ -394,20 +429,27 @@ WORKER_MEMORY = 8 * 1024**3
 
 def _worker(conn, work) -> None:
     """A grading worker: grade each student's tasks received on ``conn`` (with ``work`` per task
-    if given, else :func:`grade_student`), sending each record back, then ``"done"``."""
+    if given, else :func:`grade_student`; with whether another student follows), sending each
+    record back, then ``"done"``."""
     import resource
 
     try:
         resource.setrlimit(resource.RLIMIT_AS, (WORKER_MEMORY, WORKER_MEMORY))
     except (ValueError, OSError):
         pass
-    while True:
-        group = conn.recv()
-        if group is None:
-            return
-        for rec in (grade_student(group) if work is None else (work(*t) for t in group)):
-            conn.send(rec)
-        conn.send("done")
+    parents = Parents()
+    try:
+        while True:
+            message = conn.recv()
+            if message is None:
+                return
+            group, more = message
+            records = grade_student(group, parents, more) if work is None else (work(*t) for t in group)
+            for rec in records:
+                conn.send(rec)
+            conn.send("done")
+    finally:
+        parents.close()
 
 
 def _start_worker(ctx, work):
@@ -438,7 +480,7 @@ def _grade_in_pool(tasks, jobs, store, attempts=2, work=None):
                 proc, conn = idle.pop() if idle else _start_worker(ctx, work)
                 group = todo.pop()
                 try:
-                    conn.send([tasks[i] for i in group])
+                    conn.send(([tasks[i] for i in group], bool(todo)))
                 except OSError:             # an idle worker that died: a new one, no try lost
                     conn.close()
                     proc.join(timeout=5)

@@ -288,7 +288,9 @@ class Parent:
     ``folder`` is where the grader puts each notebook's files (bound read-only in the sandbox);
     ``sockets`` the folder of the kernels' connection files and ipc sockets."""
 
-    def __init__(self, memory_mb: int, file_bytes: int, max_processes: int):
+    def __init__(self, memory_mb: int, file_bytes: int, max_processes: int, wait: bool = True):
+        """Start the parent's sandbox; with ``wait``, wait until it has imported :data:`PRELOAD`
+        (else :meth:`wait_ready` does, later)."""
         from .cgroup import KernelGroup
         from .kernel import MAX_SOCKET_PATH, SCRATCH_PREFIX
         from .sandbox import parent_argv
@@ -305,13 +307,27 @@ class Parent:
         self.proc = None
         self.alive = False
         self.kernel_pid: int | None = None        # the kernel forked last
+        self._started = time.monotonic()
         try:
             self.proc = subprocess.Popen(
                 parent_argv(scratch=self.folder, sockets=self.sockets, memory_mb=memory_mb,
                             file_bytes=file_bytes),
                 stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, env={},
                 preexec_fn=self.group.enter, cwd="/")
-            ready = self._read(START_SECONDS)
+            self._started = time.monotonic()
+        except Exception:
+            self.close()
+            raise
+        if wait:
+            self.wait_ready()
+
+    def wait_ready(self) -> None:
+        """Wait (at most :data:`START_SECONDS` from the start) until the parent has imported
+        everything; ParentGone (and the sandbox removed) if it does not."""
+        if self.alive:
+            return
+        try:
+            ready = self._read(max(0.1, self._started + START_SECONDS - time.monotonic()))
             if not ready.get("ready"):
                 raise ParentGone(ready.get("error", "the parent did not start"))
             self.alive = True
