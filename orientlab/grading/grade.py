@@ -106,7 +106,8 @@ def grade_notebook(student: str, notebook: str, path: str | None, sha256: str | 
 class Parents:
     """The pre-imported parents of one grading process, one student's at a time.  With ``ahead``,
     the next student's is started as soon as this student's is taken, so that its imports run
-    while this student's notebooks are graded (on the idle core at ``--jobs 1``)."""
+    while this student's notebooks are graded, on the core ``--jobs 1`` leaves idle.  Never with
+    more jobs: there the imports would take CPU from a kernel whose calls have time limits."""
 
     def __init__(self):
         self._next: Parent | None = None
@@ -131,8 +132,13 @@ class Parents:
             except Exception:  # noqa: BLE001 - it removed itself
                 parent = None
         if ahead:
-            self._next = self._launch(options)
+            self.prepare(options)
         return parent
+
+    def prepare(self, options: RunOptions) -> None:
+        """Start the next parent now (if none is waiting), to be taken later."""
+        if options.sandbox and self._next is None:
+            self._next = self._launch(options)
 
     def close(self) -> None:
         if self._next is not None:
@@ -363,6 +369,19 @@ def main(*, submissions, options: GradeOptions | None = None, progress_stream=No
         print(f"orientlab grade: made a new course secret in {opts.secret} (the seed of the hidden "
               "grading inputs): keep it, never publish it", file=sys.stderr)
     run = opts.run(key)
+    parents = Parents()
+    if int(opts.jobs) == 1:
+        parents.prepare(run)        # its imports run while the submissions are read
+    try:
+        return _grade_all(opts, sub, conn, run, parents, progress_stream)
+    finally:
+        parents.close()
+        conn.close()
+
+
+def _grade_all(opts: GradeOptions, sub: Path, conn, run: RunOptions, parents: Parents,
+               progress_stream) -> dict:
+    """``main`` after its checks: grade what changed, flag copies, export."""
     left = remove_stale_scratch() + cgroup.remove_stale()
     if left:
         print(f"orientlab grade: removed {left} scratch folder(s) and control group(s) a killed run "
@@ -394,13 +413,10 @@ def main(*, submissions, options: GradeOptions | None = None, progress_stream=No
         bar.update(failed)
 
     if int(opts.jobs) == 1 or len(tasks) <= 1:
-        groups, parents = by_student(tasks), Parents()
-        try:
-            for k, group in enumerate(groups):
-                for rec in grade_student(group, parents, ahead=k + 1 < len(groups)):
-                    store(rec)
-        finally:
-            parents.close()
+        groups = by_student(tasks)
+        for k, group in enumerate(groups):
+            for rec in grade_student(group, parents, ahead=k + 1 < len(groups)):
+                store(rec)
     else:
         _grade_in_pool(tasks, int(opts.jobs), store)
     review += _flag_alike(conn, prints, sorted({st for st, _ in prints}))
@@ -409,7 +425,6 @@ def main(*, submissions, options: GradeOptions | None = None, progress_stream=No
         export_feedback(conn, Path(opts.feedback))
     if opts.gradescope:
         export_gradescope(conn, Path(opts.gradescope))
-    conn.close()
     return {"graded": len(tasks), "skipped": skipped, "problems": problems, "review": review,
             "not_students": ignored}
 
@@ -480,7 +495,7 @@ def _grade_in_pool(tasks, jobs, store, attempts=2, work=None):
                 proc, conn = idle.pop() if idle else _start_worker(ctx, work)
                 group = todo.pop()
                 try:
-                    conn.send(([tasks[i] for i in group], bool(todo)))
+                    conn.send(([tasks[i] for i in group], False))   # see Parents
                 except OSError:             # an idle worker that died: a new one, no try lost
                     conn.close()
                     proc.join(timeout=5)
