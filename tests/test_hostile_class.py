@@ -332,6 +332,25 @@ def test_a_worker_that_dies_costs_only_the_notebook_it_was_grading():
     assert by["crasher"]["status"] == "error" and "died" in by["crasher"]["reason"]
 
 
+def _work_by_notebook(student, notebook, *rest):
+    """A stand-in for grade_notebook: the worker grading crasher's notebook "b" dies."""
+    if (student, notebook) == ("crasher", "b"):
+        os._exit(9)
+    return {"student": student, "notebook": notebook}
+
+
+def test_a_worker_that_dies_mid_student_costs_only_that_notebook_of_that_student():
+    """A worker gets one student at a time; dying on the second of three notebooks costs that
+    notebook only: the first was stored, the third is graded by a new worker."""
+    tasks = [(s, nb, None, None) for s in ("a", "crasher", "c") for nb in ("a", "b", "c")]
+    stored = []
+    grade._grade_in_pool(tasks, 2, stored.append, work=_work_by_notebook)
+    by = {(r["student"], r["notebook"]): r for r in stored}
+    assert len(stored) == len(by) == 9
+    assert by[("crasher", "b")]["status"] == "error" and "died" in by[("crasher", "b")]["reason"]
+    assert all("status" not in r for k, r in by.items() if k != ("crasher", "b"))
+
+
 def test_a_deep_tree_and_a_killed_runs_leftovers_are_cleaned_up(tmp_path, monkeypatch):
     import tempfile
 
