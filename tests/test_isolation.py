@@ -66,6 +66,10 @@ def test_a_hostile_but_correct_answer_is_judged_correct_in_time(answer):
         with open(PIDS) as f:
             pids = [int(p) for p in f.read().split()]
         os.unlink(PIDS)
+        for _ in range(50):                       # SIGKILL is sent; its death takes a moment
+            if not [p for p in pids if _alive(p)]:
+                break
+            time.sleep(0.05)
         assert pids and not [p for p in pids if _alive(p)], "the answer's grandchild is still running"
 
 
