@@ -146,13 +146,11 @@ class Parents:
             self._next = None
 
 
-def grade_student(tasks, parents: Parents | None = None, ahead: bool = False):
+def grade_student(tasks, parents: Parents, ahead: bool = False):
     """Grade one student's notebooks (each task as :func:`grade_notebook` takes it), in order,
     yielding each record as it is done; sandboxed, their kernels are forked from one parent
     (:mod:`orientlab.grading.parent`), taken from ``parents`` when the first notebook to run needs
     it (``ahead``: another student follows)."""
-    own = parents is None
-    parents = parents or Parents()
     parent = None                       # not taken yet; False: none for this student
     try:
         for task in tasks:
@@ -162,8 +160,6 @@ def grade_student(tasks, parents: Parents | None = None, ahead: bool = False):
     finally:
         if parent:
             parent.close()
-        if own:
-            parents.close()
 
 
 def by_student(tasks) -> list[list]:
@@ -444,8 +440,8 @@ WORKER_MEMORY = 8 * 1024**3
 
 def _worker(conn, work) -> None:
     """A grading worker: grade each student's tasks received on ``conn`` (with ``work`` per task
-    if given, else :func:`grade_student`; with whether another student follows), sending each
-    record back, then ``"done"``."""
+    if given, else :func:`grade_student`, no parent started ahead: see :class:`Parents`), sending
+    each record back, then ``"done"``."""
     import resource
 
     try:
@@ -455,11 +451,10 @@ def _worker(conn, work) -> None:
     parents = Parents()
     try:
         while True:
-            message = conn.recv()
-            if message is None:
+            group = conn.recv()
+            if group is None:
                 return
-            group, more = message
-            records = grade_student(group, parents, more) if work is None else (work(*t) for t in group)
+            records = grade_student(group, parents) if work is None else (work(*t) for t in group)
             for rec in records:
                 conn.send(rec)
             conn.send("done")
@@ -495,7 +490,7 @@ def _grade_in_pool(tasks, jobs, store, attempts=2, work=None):
                 proc, conn = idle.pop() if idle else _start_worker(ctx, work)
                 group = todo.pop()
                 try:
-                    conn.send(([tasks[i] for i in group], False))   # see Parents
+                    conn.send([tasks[i] for i in group])
                 except OSError:             # an idle worker that died: a new one, no try lost
                     conn.close()
                     proc.join(timeout=5)

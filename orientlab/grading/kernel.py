@@ -432,6 +432,14 @@ def _kernel_manager(workdir: Path, sandboxed: bool, memory_mb: int,
     return km
 
 
+def _client(nb, km, cell_timeout, workdir: Path) -> _QuietClient:
+    """The client of one session: errors allowed, no interrupt on a timeout (the run stops
+    there), the kernel shut down at once when the session ends."""
+    return _QuietClient(nb, km=km, timeout=max(1, int(cell_timeout)), kernel_name="python3",
+                        allow_errors=True, interrupt_on_timeout=False, startup_timeout=60,
+                        shutdown_kernel="immediate", resources={"metadata": {"path": str(workdir)}})
+
+
 def _forked_session(nb, cells, pending, workdir: Path, parent: Parent, *, cell_timeout,
                     deadline) -> _Session | None:
     """One kernel forked by the student's parent, then every process it left killed; None if the
@@ -440,9 +448,7 @@ def _forked_session(nb, cells, pending, workdir: Path, parent: Parent, *, cell_t
     km = _GraderKernelManager(kernel_name="python3", transport="ipc", ip=str(parent.sockets / f"k-{token}"),
                               connection_file=str(parent.sockets / f"kernel-{token}.json"))
     km.forked = (parent, workdir)
-    client = _QuietClient(nb, km=km, timeout=max(1, int(cell_timeout)), kernel_name="python3",
-                          allow_errors=True, interrupt_on_timeout=False, startup_timeout=60,
-                          shutdown_kernel="immediate", resources={"metadata": {"path": str(workdir)}})
+    client = _client(nb, km, cell_timeout, workdir)
     out = _Session()
     try:
         out = _run_session(client, nb, cells, pending, out, {}, cell_timeout, deadline)
@@ -465,10 +471,7 @@ def _session(nb, cells: list[int], pending: list[dict], workdir: Path, *, cell_t
     if run_as is not None:
         _unprivileged_folder(workdir, run_as)
     km = _kernel_manager(workdir, sandboxed, memory_mb, run_as)
-    client = _QuietClient(nb, km=km, timeout=max(1, int(cell_timeout)), kernel_name="python3",
-                          allow_errors=True, interrupt_on_timeout=False, startup_timeout=60,
-                          shutdown_kernel="immediate",
-                          resources={"metadata": {"path": str(workdir)}})
+    client = _client(nb, km, cell_timeout, workdir)
     out = _Session()
     launch = {"cwd": str(workdir), "stdout": subprocess.DEVNULL, "stderr": subprocess.DEVNULL}
     group = None
