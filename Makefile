@@ -32,18 +32,18 @@ INSTALLER ?= uv
 $(STAMP): pyproject.toml $(LOCK)
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	@if [ "$(INSTALLER)" = uv ] && $(PIP) install -c $(LOCK) uv; then \
-	  echo "$(UV) pip install -c $(LOCK) -e '.[dev]'"; \
-	  $(UV) pip install --python $(BIN)/python -q --compile-bytecode -c $(LOCK) -e '.[dev]'; \
+	  echo "$(UV) pip install -c $(LOCK) -e '.[lab,dev]'"; \
+	  $(UV) pip install --python $(BIN)/python -q --compile-bytecode -c $(LOCK) -e '.[lab,dev]'; \
 	else \
 	  echo "uv could not be installed: installing with pip instead"; \
-	  $(PIP) install --upgrade pip && $(PIP) install -c $(LOCK) -e '.[dev]'; \
+	  $(PIP) install --upgrade pip && $(PIP) install -c $(LOCK) -e '.[lab,dev]'; \
 	fi
 	touch $(STAMP)
 
 # A new lock from the newest releases that pyproject.toml's ranges allow, then the whole test
 # suite on it; commit requirements.txt only if `make test` passed.
 upgrade: $(STAMP)
-	$(UV) pip compile pyproject.toml --extra dev --universal --python-version 3.10 --upgrade \
+	$(UV) pip compile pyproject.toml --extra lab --extra dev --universal --python-version 3.10 --upgrade \
 	  --custom-compile-command "make upgrade" -q -o $(LOCK)
 	$(MAKE) --no-print-directory test
 

@@ -9,4 +9,4 @@ dependencies:
   - pip
   - pip:
       - -c requirements.txt
-      - -e .[dev]
+      - -e .[lab,dev]

@@ -16,7 +16,8 @@ ROOT = Path(__file__).resolve().parents[1]
 
 def _pyproject():
     data = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]
-    return [Requirement(r) for r in data["dependencies"] + data["optional-dependencies"]["dev"]]
+    extras = data["optional-dependencies"]
+    return [Requirement(r) for r in data["dependencies"] + extras["lab"] + extras["dev"]]
 
 
 def _lock() -> dict[str, str]:
@@ -62,13 +63,13 @@ def test_environment_yml_installs_the_lock():
     text = (ROOT / "environment.yml").read_text()
     assert "conda-forge" in text
     assert re.search(r"^\s*-\s*-c requirements\.txt\s*$", text, re.M), text
-    assert re.search(r"^\s*-\s*-e \.\[dev\]\s*$", text, re.M), text
+    assert re.search(r"^\s*-\s*-e \.\[lab,dev\]\s*$", text, re.M), text
 
 
 def test_make_installs_the_lock():
     text = (ROOT / "Makefile").read_text()
     assert "LOCK := requirements.txt" in text
-    assert text.count("-c $(LOCK) -e '.[dev]'") >= 2, "both the uv and the pip path take the lock"
+    assert text.count("-c $(LOCK) -e '.[lab,dev]'") >= 2, "both the uv and the pip path take the lock"
 
 
 @pytest.mark.parametrize("version", ["3.10"])
@@ -91,3 +92,11 @@ def test_the_venv_has_compiled_bytecode():
 
     for module in (sympy, matplotlib):
         assert Path(importlib.util.cache_from_source(module.__file__)).exists(), module.__name__
+
+
+def test_the_package_carries_the_lock():
+    """The Gradescope bundle takes its constraints from the lock packaged with orientlab (a link
+    to requirements.txt), so a bundle built from an installed orientlab pins the same versions."""
+    from orientlab.grading.gradescope import LOCK
+
+    assert LOCK.read_bytes() == (ROOT / "requirements.txt").read_bytes()

@@ -10,6 +10,7 @@ a hostile submission.  Not run here: setup.sh itself (it needs apt and the netwo
 
 from __future__ import annotations
 
+import io
 import json
 import os
 import sqlite3
@@ -125,6 +126,18 @@ CLASS = {
 }
 
 
+def _install(zip_path: Path, target: Path) -> Path:
+    """The bundle's wheel installed into ``target`` as setup.sh installs it (pip, no dependencies:
+    they are this venv's, the lock's versions); returns ``target``."""
+    with zipfile.ZipFile(zip_path) as z:
+        (name,) = [n for n in z.namelist() if n.endswith(".whl")]
+        z.extract(name, target.parent)
+    subprocess.run([str(BIN / "python"), "-m", "pip", "install", "-q", "--no-deps", "--no-index",
+                    "--disable-pip-version-check", "--target", str(target), str(target.parent / name)],
+                   check=True, capture_output=True)
+    return target
+
+
 @pytest.fixture(scope="module")
 def bundle(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("gradescope")
@@ -133,7 +146,8 @@ def bundle(tmp_path_factory):
                            "--secret", str(secret), "--notebooks", ",".join(NOTEBOOKS), *LIMITS],
                           capture_output=True, text=True, timeout=120)
     assert made.returncode == 0, made.stderr
-    return {"zip": tmp / "autograder.zip", "secret": secret, "tmp": tmp}
+    return {"zip": tmp / "autograder.zip", "secret": secret, "tmp": tmp,
+            "site": _install(tmp / "autograder.zip", tmp / "site")}
 
 
 def _scores_from_grade(tmp: Path, secret: Path) -> dict:
@@ -169,10 +183,11 @@ def _autograde(bundle, student: str, root: Path | None = None, env: dict | None 
     for name, nb in (notebooks or CLASS[student]()).items():
         nbformat.write(nb, root / "submission" / f"{name}.ipynb")
     env = {**os.environ, "ORIENTLAB_AUTOGRADER_ROOT": str(root), "ORIENTLAB_PYTHON": str(BIN / "python"),
-           "PYTHONPATH": str(root / "source"), **(env or {})}
+           "PYTHONPATH": str(bundle["site"]), **(env or {})}
     where = subprocess.run([env["ORIENTLAB_PYTHON"], "-c", "import orientlab; print(orientlab.__file__)"],
                            env=env, capture_output=True, text=True, check=True, cwd=root).stdout
-    assert where.startswith(str(root / "source")), where          # the bundled grader runs
+    installed = env["PYTHONPATH"] or str(Path(env["ORIENTLAB_PYTHON"]).parents[1])
+    assert where.startswith(installed), where                     # the bundle's wheel runs
     run = subprocess.run(["bash", str(root / "run_autograder")], env=env, capture_output=True, text=True,
                          timeout=600, cwd="/")
     assert run.returncode == 0, run.stderr[-3000:]
@@ -185,14 +200,23 @@ def test_the_zip_has_gradescope_layout_and_the_secret_but_no_notebook(bundle):
         for script in ("setup.sh", "run_autograder"):
             assert script in names
             assert stat.S_IMODE(z.getinfo(script).external_attr >> 16) & 0o111, f"{script} not executable"
-        assert "pyproject.toml" in names and "orientlab/checker/core.py" in names
+        (wheel,) = [n for n in names if n.endswith(".whl")]
+        assert not [n for n in names if n.endswith(".py")], "the code is in the wheel, once"
+        with zipfile.ZipFile(io.BytesIO(z.read(wheel))) as w:
+            assert "orientlab/checker/core.py" in w.namelist() and "orientlab/notebook.py" in w.namelist()
+            (meta,) = [n for n in w.namelist() if n.endswith(".dist-info/METADATA")]
+            requires = {line.split()[1].split(">")[0] for line in w.read(meta).decode().splitlines()
+                        if line.startswith("Requires-Dist:")}
+        # the grading dependencies only: no JupyterLab, no test tools
+        assert {"numpy", "sympy", "matplotlib", "ipykernel", "nbclient"} <= requires
+        assert not requires & {"jupyterlab", "pytest", "playwright", "scipy", "nbval", "uv"}, requires
         assert z.read("course.secret") == bundle["secret"].read_bytes()
         assert json.loads(z.read("orientlab-autograder.json"))["notebooks"] == NOTEBOOKS
         assert not [n for n in names if n.endswith(".ipynb") or "__pycache__" in n]
         setup = z.read("setup.sh").decode()
         assert "apt-get install" in setup and "bubblewrap" in setup
         # the image gets the versions make test passed with: the lock, as constraints
-        assert "pip install -c /autograder/source/requirements.txt /autograder/source" in setup
+        assert f"pip install -c /autograder/source/requirements.txt /autograder/source/{wheel}" in setup
         assert z.read("requirements.txt") == (ROOT / "requirements.txt").read_bytes()
     assert stat.S_IMODE(bundle["zip"].stat().st_mode) == 0o600          # it holds the secret
 
@@ -242,7 +266,8 @@ def test_a_submission_in_a_subfolder_with_a_symlink_is_read_safely(bundle, tmp_p
     dest.mkdir()
     notes = _collect(sub, NOTEBOOKS, dest)
     assert sorted(p.name for p in dest.iterdir()) == ["04-euler-angles.ipynb"]
-    assert len(notes) == 1 and "02-principal-rotations.ipynb: not read" in notes[0]
+    assert notes == ["02-principal-rotations.ipynb: not read (a symlink, not a file)",
+                     "graded hw/04-euler-angles.ipynb as 04-euler-angles.ipynb"]
 
 
 def _uid_processes(uid: int) -> list[int]:
@@ -258,9 +283,10 @@ def _uid_processes(uid: int) -> list[int]:
 
 
 @pytest.fixture(scope="module")
-def system_python():
-    """A venv of the system's /usr/bin/python3 with the bundle's install (the lock's versions,
-    orientlab copied in, as setup.sh does on Gradescope's image), in a folder every uid can read:
+def system_python(bundle):
+    """A venv of the system's /usr/bin/python3 with the bundle's install (its wheel and the lock's
+    versions of the grading dependencies, as setup.sh does on Gradescope's image), in a folder
+    every uid can read:
     the grader's own venv may sit under /root, where an unprivileged kernel cannot run it."""
     import tempfile
 
@@ -278,8 +304,11 @@ def system_python():
     install = ([str(uv), "pip", "install", "-q", "--compile-bytecode", "--python", str(python)]
                if uv.exists() else
                [str(python), "-m", "pip", "install", "-q"])
-    subprocess.run([*install, "-c", str(ROOT / "requirements.txt"), str(ROOT)], check=True,
-                   capture_output=True)
+    site = _install(bundle["zip"], top / "wheel" / "site")       # just to get the wheel out
+    (wheel,) = site.parent.glob("*.whl")
+    with zipfile.ZipFile(bundle["zip"]) as z:
+        lock = z.extract("requirements.txt", top / "wheel")
+    subprocess.run([*install, "-c", lock, str(wheel)], check=True, capture_output=True)
     yield top / "venv" / "bin" / "python"
     subprocess.run(["rm", "-rf", str(top)], check=False)
 
@@ -302,7 +331,7 @@ def test_without_a_usable_sandbox_the_kernel_cannot_read_the_secret_or_outlive_t
     try:
         results = _autograde(bundle, "secret-reader", root=root, notebooks=_secret_reader(root),
                              env={"ORIENTLAB_BWRAP": str(fake), "ORIENTLAB_PYTHON": str(system_python),
-                                  "GRADESCOPE_API_TOKEN": TOKEN})
+                                  "GRADESCOPE_API_TOKEN": TOKEN, "PYTHONPATH": ""})
         got = {t["name"].split(" ")[0]: t["score"] for t in results["tests"][1:]
                if t["visibility"] == "visible"}
         assert got["principal.rot_x"] == 1 and got["principal.rot_y"] == 1, got   # the reads failed
@@ -344,7 +373,8 @@ def test_the_deadline_is_split_over_the_notebooks_and_what_it_cut_is_said_per_te
     looper.cells.insert(3, nbformat.v4.new_code_cell("while True:\n    pass"))
     del looper.cells[3]["id"]
     # with the notebook's own 600 s the loop alone would outlast _autograde's 600 s wait
-    results = _autograde({"zip": tmp_path / "a.zip", "tmp": tmp_path}, "looper",
+    results = _autograde({"zip": tmp_path / "a.zip", "tmp": tmp_path,
+                          "site": _install(tmp_path / "a.zip", tmp_path / "site")}, "looper",
                          notebooks={"02-principal-rotations": looper,
                                     "04-euler-angles": _source("04-euler-angles")})
     tests = {t["name"].split(" ")[0]: t for t in results["tests"]}
@@ -359,3 +389,25 @@ def test_a_deadline_too_short_is_refused_with_the_minimum(tmp_path):
                            "--secret", str(tmp_path / "k"), "--deadline", "5"],
                           capture_output=True, text=True, timeout=120)
     assert made.returncode != 0 and "at least 30" in made.stderr
+
+
+def test_an_installed_orientlab_builds_the_same_bundle(bundle, tmp_path):
+    """`orientlab gradescope` run from the installed wheel (no checkout anywhere near): the same
+    wheel contents and the same lock as the bundle built from the checkout."""
+    env = {**os.environ, "PYTHONPATH": str(bundle["site"])}
+    code = ("import orientlab, sys; from orientlab.grading import cli; "
+            "print(orientlab.__file__, file=sys.stderr); sys.exit(cli.main(sys.argv[1:]))")
+    made = subprocess.run([str(BIN / "python"), "-c", code, "gradescope", "--out", str(tmp_path / "b.zip"),
+                           "--secret", str(bundle["secret"]), "--notebooks", ",".join(NOTEBOOKS), *LIMITS],
+                          capture_output=True, text=True, timeout=120, env=env, cwd=tmp_path)
+    assert made.returncode == 0, made.stderr
+    assert made.stderr.startswith(str(bundle["site"])), made.stderr
+
+    def contents(zip_path):
+        with zipfile.ZipFile(zip_path) as z:
+            (wheel,) = [n for n in z.namelist() if n.endswith(".whl")]
+            with zipfile.ZipFile(io.BytesIO(z.read(wheel))) as w:
+                code = {n: w.read(n) for n in w.namelist() if not n.endswith("RECORD")}
+            return wheel, code, z.read("requirements.txt"), z.read("setup.sh")
+
+    assert contents(tmp_path / "b.zip") == contents(bundle["zip"])

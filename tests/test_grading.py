@@ -14,6 +14,7 @@ import pytest
 
 from orientlab.checker import REGISTRY
 from orientlab.grading import grade, release
+from orientlab.grading.exports import markdown_text
 from orientlab.grading.sandbox import bwrap
 
 if bwrap() is None:     # `make test` says so; tests/test_sandbox.py is skipped then
@@ -295,6 +296,10 @@ def test_feedback_is_readable_and_leaks_no_reference(graded):
     text = (graded["out"] / "feedback" / "wrong.md").read_text()
     assert "# Feedback for wrong" in text and "composition.compose" in text and "reversed order" in text
     assert "cos(theta)" not in text and "R_ab @ R_bc" not in text
+    faker = (graded["out"] / "feedback" / "faker.md").read_text()
+    flagged = next(r for r in csv.DictReader(open(graded["out"] / "grades.csv")) if r["student"] == "faker")
+    assert flagged["review"] and flagged["review"].split(": ", 1)[1] not in faker and "review" not in faker
+    assert markdown_text("04-euler-angles.ipynb was not uploaded") in faker    # what the student is told
     assert len(list((graded["out"] / "feedback").glob("*.md"))) == len(
         [p for p in graded["subs"].iterdir() if p.is_dir()])
 

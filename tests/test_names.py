@@ -2,6 +2,7 @@
 
 import os
 import time
+from pathlib import Path
 
 import nbformat
 import pytest
@@ -56,15 +57,76 @@ def test_gradescope_grades_the_newest_copy_and_says_which_and_names_an_export(tm
     assert "only 04-euler-angles.html was uploaded, an export" in text
 
 
-def test_orientlab_grade_takes_a_renamed_copy_when_the_notebook_is_missing(tmp_path):
-    (tmp_path / "ann").mkdir()
-    (tmp_path / "ann" / "06-unit-quaternions (1).ipynb").write_bytes(_nb("q = 1"))
-    (tmp_path / "ann" / "02-principal-rotations.ipynb").write_bytes(_nb("r = 1"))
-    (tmp_path / "ann" / "02-principal-rotations (1).ipynb").write_bytes(_nb("stale = 1"))
-    tasks = {nb: path for _, nb, path, _ in grade.collect(tmp_path, NAMES)}
-    assert tasks["06-unit-quaternions"].endswith("06-unit-quaternions (1).ipynb")
-    assert tasks["02-principal-rotations"].endswith("/02-principal-rotations.ipynb")   # the exact name
-    assert tasks["04-euler-angles"] is None
+def _layout(folder, files):
+    """Write ``files`` (relative path -> (text, age in hours)) into ``folder``."""
+    for rel, (text, hours) in files.items():
+        path = folder / rel
+        path.parent.mkdir(parents=True, exist_ok=True)
+        if rel.endswith(".ipynb"):
+            path.write_bytes(_nb(text))
+        else:
+            path.write_text(text)
+        then = time.time() - hours * 3600
+        os.utime(path, (then, then))
+
+
+#: (files uploaded, notebooks asked for, notebook -> the text graded as it or None)
+LAYOUTS = {
+    "renamed copy": ({"06-unit-quaternions (1).ipynb": ("q = 1", 1)}, NAMES,
+                     {"06-unit-quaternions": "q = 1", "04-euler-angles": None}),
+    "older exact name, newer copy": ({"02-principal-rotations.ipynb": ("old = 1", 2),
+                                      "02-principal-rotations (1).ipynb": ("new = 1", 1)}, NAMES,
+                                     {"02-principal-rotations": "new = 1"}),
+    "newer exact name, older copy": ({"02-principal-rotations.ipynb": ("new = 1", 1),
+                                      "02-principal-rotations-Copy1.ipynb": ("old = 1", 2)}, NAMES,
+                                     {"02-principal-rotations": "new = 1"}),
+    "nested folders": ({"hw/week 3/04_Euler_Angles.ipynb": ("e = 1", 1), "notes.txt": ("x", 1)}, NAMES,
+                       {"04-euler-angles": "e = 1", "02-principal-rotations": None}),
+    "too deep": ({"a/b/c/d/04-euler-angles.ipynb": ("e = 1", 1)}, NAMES, {"04-euler-angles": None}),
+    "checkpoints skipped": ({".ipynb_checkpoints/04-euler-angles.ipynb": ("e = 1", 1)}, NAMES,
+                            {"04-euler-angles": None}),
+    "export only": ({"04-euler-angles.html": ("<html></html>", 1)}, NAMES, {"04-euler-angles": None}),
+    "one notebook, any name": ({"my homework.ipynb": ("mine = 1", 1)}, ["04-euler-angles"],
+                               {"04-euler-angles": "mine = 1"}),
+    "several asked, unknown name": ({"my homework.ipynb": ("mine = 1", 1)}, NAMES[:2],
+                                    {"02-principal-rotations": None, "04-euler-angles": None}),
+}
+
+
+@pytest.mark.parametrize("layout", LAYOUTS)
+def test_orientlab_grade_and_gradescope_take_the_same_file_and_say_the_same(tmp_path, layout):
+    """The same upload, graded by `orientlab grade` (a student folder) and by the Gradescope
+    bundle (/autograder/submission): the same file graded as each notebook, the same notes."""
+    files, names, expected = LAYOUTS[layout]
+    _layout(tmp_path / "subs" / "ann", files)
+    _layout(tmp_path / "submission", files)
+    dest = tmp_path / "dest"
+    dest.mkdir()
+    gs_notes = gradescope._collect(tmp_path / "submission", names, dest)
+    tasks = {t.notebook: t for t in grade.collect(tmp_path / "subs", names)}
+    for nb, text in expected.items():
+        graded = tasks[nb].path
+        if text is None:
+            assert graded is None and not (dest / f"{nb}.ipynb").exists(), (layout, nb)
+        else:
+            assert text in Path(graded).read_text() and text in (dest / f"{nb}.ipynb").read_text()
+    grade_notes = [n for nb in names for n in tasks[nb].notes]
+    assert set(grade_notes) <= set(gs_notes) and set(gs_notes) - set(grade_notes) <= {
+        n for n in gs_notes if n.startswith("ignored")}
+    ignored = [n for n in gs_notes if n.startswith("ignored")]
+    for nb in names:
+        if tasks[nb].path is None:         # a missing notebook says why, and what was there instead
+            assert tasks[nb].notes and set(ignored) <= set(tasks[nb].notes), (layout, nb)
+
+
+def test_grade_says_which_copy_it_graded(tmp_path):
+    _layout(tmp_path / "ann", {"02-principal-rotations.ipynb": ("old = 1", 2),
+                               "final/02-principal-rotations.ipynb": ("new = 1", 1)})
+    (task,) = grade.collect(tmp_path, ["02-principal-rotations"])
+    assert task.path.endswith("final/02-principal-rotations.ipynb")
+    assert task.notes == ("02-principal-rotations: 2 copies were uploaded (final/02-principal-rotations"
+                          ".ipynb, 02-principal-rotations.ipynb); graded the newest, "
+                          "final/02-principal-rotations.ipynb",)
 
 
 def test_a_single_notebook_assignment_takes_the_notebook_whatever_its_name(tmp_path):

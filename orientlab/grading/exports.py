@@ -117,14 +117,16 @@ _ICON = {"correct": "✔", "incorrect": "✘", "not-attempted": "○", "invalid"
 
 
 def feedback_markdown(conn, student: str) -> str:
-    """The student's feedback: each exercise's status and the checker's message."""
+    """The student's feedback: each exercise's status and the checker's message, and the notes on
+    each notebook's file (not the reasons to review it: those are for the instructor, in the CSV)."""
     subs = gradebook.submissions(conn, student)
     total = maximum = 0.0
     lines = [f"# Feedback for {markdown_text(student)}", ""]
     for s in subs:
         lines.append(f"## {s['notebook']}")
-        if s["reason"]:
-            lines.append(f"*Note: {markdown_text(s['reason'])}.*")
+        notes, _ = split_reason(s["reason"])      # reasons to review are the instructor's
+        if notes:
+            lines.append(f"*Note: {markdown_text('; '.join(notes))}.*")
         lines.append("")
         for r in gradebook.results(conn, s["id"]):
             total += r["score"]

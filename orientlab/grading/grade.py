@@ -16,6 +16,7 @@ import os
 import sys
 import time
 from pathlib import Path
+from typing import NamedTuple
 
 import nbformat
 
@@ -25,7 +26,7 @@ from ..checker.result import result
 from . import cgroup, gradebook, kernel
 from .exports import REVIEW, export_csv, export_feedback, export_gradescope, printable
 from .kernel import notebook_exercises, read_regular, remove_stale_scratch, run_notebook
-from .names import alike, notebook_of, shown
+from .names import alike, find, shown
 from .options import GradeOptions, GradingError, RunOptions
 from .parent import Parent
 from .sandbox import INSTALL_HINT, MAX_PROCESSES, bwrap, missing_options, sandbox_problem
@@ -170,9 +171,22 @@ def by_student(tasks) -> list[list]:
     return list(groups.values())
 
 
-def collect(submissions: Path, names=None) -> list[tuple[str, str, str | None, str | None]]:
-    """(student, notebook, path or None, problem or None) for every student folder and notebook
-    (the notebooks ``names``, by default all that have exercises).
+class Submitted(NamedTuple):
+    """One notebook of one student as found in SUBMISSIONS (``path`` None: not found;
+    ``problem``: why it cannot be read; ``notes``: what the student is told about the file)."""
+
+    student: str
+    notebook: str
+    path: str | None
+    problem: str | None
+    notes: tuple[str, ...] = ()
+
+
+def collect(submissions: Path, names=None) -> list[Submitted]:
+    """Every student folder's notebooks ``names`` (by default all that have exercises), found by
+    the rules of :func:`.names.find` (the Gradescope bundle's): copies' names, nested folders,
+    the newest of several copies, any notebook when the assignment has one.  A missing notebook's
+    notes also list what the folder held instead.
 
     Nothing is followed: a student folder or a notebook that is a symlink, or not a regular file,
     is recorded with the problem (it costs only itself)."""
@@ -183,20 +197,15 @@ def collect(submissions: Path, names=None) -> list[tuple[str, str, str | None, s
         if entry.name.startswith("."):
             continue
         if entry.is_symlink():
-            for name in names:
-                tasks.append((student, name, None, "in a folder that is a symlink"))
+            tasks += [Submitted(student, name, None, "in a folder that is a symlink") for name in names]
             continue
         if not entry.is_dir(follow_symlinks=False):
             continue
-        copies = _copies(Path(entry.path), names)
+        found = find(Path(entry.path), names)
         for name in names:
-            path = Path(entry.path) / f"{name}.ipynb"
-            if os.path.lexists(path):
-                tasks.append((student, name, str(path), None))
-            elif copies.get(name):
-                tasks.append((student, name, str(copies[name]), None))
-            else:
-                tasks.append((student, name, None, None))
+            path = found.chosen(name)
+            notes = found.notes(name) + (found.ignored_note() if path is None else [])
+            tasks.append(Submitted(student, name, None if path is None else str(path), None, tuple(notes)))
     return tasks
 
 
@@ -241,27 +250,6 @@ def _flag_alike(conn, prints: dict, students: list[str]) -> int:
                 added += gradebook.add_review(conn, m, notebook,
                                               f"folder name reads the same as {others[:300]}")
     return added
-
-
-def _copies(folder: Path, names) -> dict:
-    """notebook -> the newest file in ``folder`` that is a copy of it under another name
-    ("X (1).ipynb", "X-Copy1.ipynb"; :mod:`.names`)."""
-    found: dict = {}
-    try:
-        entries = list(os.scandir(folder))
-    except OSError:
-        return found
-    for e in entries:
-        nb = notebook_of(e.name, names)
-        if nb is None or e.name == f"{nb}.ipynb":
-            continue
-        try:
-            mtime = e.stat(follow_symlinks=False).st_mtime
-        except OSError:
-            continue
-        if nb not in found or mtime > found[nb][0]:
-            found[nb] = (mtime, Path(e.path))
-    return {nb: path for nb, (_, path) in found.items()}
 
 
 def _read_submission(path: str | None, problem: str | None):
@@ -387,7 +375,9 @@ def _grade_all(opts: GradeOptions, sub: Path, conn, run: RunOptions, parents: Pa
         print(f"orientlab grade: not student folders, not graded: {', '.join(ignored[:20])}"
               + (f" and {len(ignored) - 20} more" if len(ignored) > 20 else ""), file=sys.stderr)
     tasks, skipped, prints = [], 0, {}
-    for student, notebook, path, problem in collect(sub, opts.only):
+    notes = {}
+    for student, notebook, path, problem, note in collect(sub, opts.only):
+        notes[(student, notebook)] = "; ".join(note)
         data, digest, problem = _read_submission(path, problem)
         prints[(student, notebook)] = fingerprint(data)
         stored = gradebook.graded_hash(conn, student, notebook)
@@ -403,8 +393,9 @@ def _grade_all(opts: GradeOptions, sub: Path, conn, run: RunOptions, parents: Pa
         failed = rec["status"] != "graded"
         problems += failed
         review += bool(rec.get("review"))
+        reason = "; ".join(filter(None, [notes.get((rec["student"], rec["notebook"])), rec["reason"]]))
         gradebook.record(conn, student=rec["student"], notebook=rec["notebook"], path=rec["path"],
-                         sha256=rec["sha256"], status=rec["status"], reason=rec["reason"],
+                         sha256=rec["sha256"], status=rec["status"], reason=reason,
                          results=rec["results"], seconds=rec["seconds"])
         bar.update(failed)
 

@@ -6,7 +6,8 @@ built) and ``run_autograder`` (run once per submission, in ``/autograder``), the
 ``/autograder/source``, the student's files in ``/autograder/submission``, and the result expected
 in ``/autograder/results/results.json``.
 
-The bundle holds this package's source (installed by ``setup.sh`` into ``/autograder/venv``), the
+The bundle holds a wheel of this package (:func:`wheel`, installed by ``setup.sh`` into
+``/autograder/venv`` with the lock's versions of the grading dependencies only), the
 course secret (the seed of the hidden grading inputs: it is in the bundle, which only Gradescope
 sees, and never in a student release) and ``orientlab-autograder.json`` (which notebooks count).
 ``run_autograder`` calls :func:`run`, which grades the submission with :func:`grade.main`, the same
@@ -16,6 +17,8 @@ grader and checker as ``orientlab grade``, so both give the same scores on the s
 from __future__ import annotations
 
 import argparse
+import base64
+import hashlib
 import io
 import json
 import os
@@ -23,12 +26,13 @@ import sys
 import tempfile
 import time
 import zipfile
+from importlib import metadata
 from pathlib import Path
 
 from . import grade
 from .exports import printable, write_atomic
 from .kernel import kill_user, read_regular
-from .names import export_of, notebook_of
+from .names import find, shown
 from .options import DEFAULTS
 from .sandbox import NOBODY, sandbox_problem
 from .secret import SecretError, load_or_create
@@ -40,21 +44,20 @@ CONFIG = "orientlab-autograder.json"
 DEADLINE = 540.0
 #: Seconds kept back from the deadline for start-up and writing the results.
 _RESERVE = 20.0
-#: Folders searched in /autograder/submission (an uploaded zip may nest the notebooks).
-MAX_DEPTH = 3
 
 SETUP_SH = """\
 #!/usr/bin/env bash
 # Gradescope runs this once, as root, when it builds the autograder image (Ubuntu).
-# It installs Python, bubblewrap (the sandbox of each grading kernel) and orientlab with the
-# exact versions of the lock it was tested with (requirements.txt, taken as constraints).
+# It installs Python, bubblewrap (the sandbox of each grading kernel) and orientlab's grader
+# (the wheel) with its grading dependencies only, at the exact versions of the lock it was tested
+# with (requirements.txt, taken as constraints).
 set -euo pipefail
 export DEBIAN_FRONTEND=noninteractive
 apt-get update
 apt-get install -y --no-install-recommends python3 python3-venv python3-pip bubblewrap
 python3 -m venv /autograder/venv
 /autograder/venv/bin/python -m pip install --upgrade pip
-/autograder/venv/bin/python -m pip install -c /autograder/source/requirements.txt /autograder/source
+/autograder/venv/bin/python -m pip install -c /autograder/source/requirements.txt /autograder/source/{wheel}
 """
 
 RUN_AUTOGRADER = """\
@@ -72,26 +75,49 @@ exec "$PYTHON" -m orientlab.grading.gradescope --root "$ROOT"
 
 
 class BundleError(RuntimeError):
-    """The bundle cannot be built (no source checkout, a bad notebook name, no secret)."""
+    """The bundle cannot be built (no lock, a bad notebook name, no secret)."""
 
 
-def source_root() -> Path:
-    """The checkout this package runs from (its pyproject.toml is what setup.sh installs)."""
-    root = Path(__file__).resolve().parents[2]
-    pyproject = root / "pyproject.toml"
-    if not pyproject.is_file() or 'name = "orientlab"' not in pyproject.read_text(encoding="utf-8"):
-        raise BundleError(f"`orientlab gradescope` packs the source it runs from, and {root} is not an "
-                          "orientlab checkout: run it from a clone (make venv)")
-    return root
+#: The lock (requirements.txt, packaged with orientlab): setup.sh installs these versions.
+LOCK = Path(__file__).resolve().parent / "requirements.txt"
 
 
-def _source_files(root: Path):
-    for name in ("pyproject.toml", "requirements.txt", "README.md", "LICENSE"):
-        if (root / name).is_file():
-            yield root / name, name
-    for path in sorted((root / "orientlab").rglob("*")):
-        if path.is_file() and "__pycache__" not in path.parts and path.suffix in (".py", ".json", ".txt"):
-            yield path, path.relative_to(root).as_posix()
+def _grading_requirements() -> list[str]:
+    """orientlab's own requirements without the extras (JupyterLab, the test tools): what the
+    grader and the notebooks' kernels need."""
+    return [r for r in (metadata.requires("orientlab") or []) if "extra ==" not in r]
+
+
+def _record_hash(data: bytes) -> str:
+    return "sha256=" + base64.urlsafe_b64encode(hashlib.sha256(data).digest()).rstrip(b"=").decode()
+
+
+def wheel() -> tuple[str, bytes]:
+    """(file name, bytes) of a wheel of the orientlab that runs this (a checkout or an installed
+    package alike): its modules as they are, and metadata that requires the grading dependencies
+    only (PEP 427: a zip with ``name-version.dist-info/{METADATA,WHEEL,RECORD}``)."""
+    version = metadata.version("orientlab")
+    package = Path(__file__).resolve().parents[1]
+    info = f"orientlab-{version}.dist-info"
+    files = [(path, "orientlab/" + path.relative_to(package).as_posix())
+             for path in sorted(package.rglob("*"))
+             if path.is_file() and "__pycache__" not in path.parts and path.suffix in (".py", ".txt")]
+    meta = "\n".join(["Metadata-Version: 2.1", "Name: orientlab", f"Version: {version}",
+                      "Summary: orientlab's grader and checker (for the Gradescope bundle)",
+                      "Requires-Python: >=3.10", *(f"Requires-Dist: {r}" for r in _grading_requirements())])
+    extra = {f"{info}/METADATA": meta + "\n",
+             f"{info}/WHEEL": "Wheel-Version: 1.0\nGenerator: orientlab\nRoot-Is-Purelib: true\n"
+                              "Tag: py3-none-any\n",
+             f"{info}/entry_points.txt": "[console_scripts]\norientlab = orientlab.grading.cli:main\n"}
+    buf, record = io.BytesIO(), []
+    with zipfile.ZipFile(buf, "w", zipfile.ZIP_DEFLATED) as z:
+        for arc, data in [*((arc, path.read_bytes()) for path, arc in files),
+                          *((arc, text.encode()) for arc, text in extra.items())]:
+            z.writestr(arc, data)
+            record.append(f"{arc},{_record_hash(data)},{len(data)}")
+        record.append(f"{info}/RECORD,,")
+        z.writestr(f"{info}/RECORD", "\n".join(record) + "\n")
+    return f"orientlab-{version}-py3-none-any.whl", buf.getvalue()
 
 
 def build(out=DEFAULT_OUT, secret=DEFAULTS["secret"], notebooks=None,
@@ -111,20 +137,23 @@ def build(out=DEFAULT_OUT, secret=DEFAULTS["secret"], notebooks=None,
     if created:
         print(f"orientlab gradescope: made a new course secret in {secret}: grade with the same file "
               "so local grades agree with Gradescope's", file=sys.stderr)
-    root = source_root()
+    if not LOCK.is_file():
+        raise BundleError(f"the lock {LOCK} is missing (it is requirements.txt, packaged with orientlab): "
+                          "reinstall orientlab")
     if float(deadline) < 30:
         raise BundleError(f"--deadline {deadline} s is too short to grade a notebook (at least 30)")
     config = {"notebooks": notebooks, "cell_timeout": float(cell_timeout), "timeout": float(timeout),
               "memory": int(memory), "deadline": float(deadline)}
     buf = io.BytesIO()
     with zipfile.ZipFile(buf, "w", zipfile.ZIP_DEFLATED) as z:
-        for name, text in (("setup.sh", SETUP_SH), ("run_autograder", RUN_AUTOGRADER)):
+        setup = SETUP_SH.format(wheel=wheel()[0])
+        for name, text in (("setup.sh", setup), ("run_autograder", RUN_AUTOGRADER)):
             info = zipfile.ZipInfo(name, date_time=time.localtime()[:6])
             info.external_attr = 0o100755 << 16
             info.compress_type = zipfile.ZIP_DEFLATED
             z.writestr(info, text)
-        for path, arc in _source_files(root):
-            z.write(path, arc)
+        z.writestr(*wheel())
+        z.write(LOCK, "requirements.txt")
         z.writestr(CONFIG, json.dumps(config, indent=1))
         info = zipfile.ZipInfo("course.secret", date_time=time.localtime()[:6])
         info.external_attr = 0o100600 << 16
@@ -139,62 +168,20 @@ def build(out=DEFAULT_OUT, secret=DEFAULTS["secret"], notebooks=None,
 
 def _collect(submission: Path, names: list[str], dest: Path) -> list[str]:
     """Copy the submitted notebooks into ``dest`` under their released names (regular files only,
-    nothing followed, at most MAX_DEPTH folders down); returns notes for the student.
-
-    A file is a notebook under any name a copy of it gets (:mod:`.names`: "X (1).ipynb",
-    "X-Copy1.ipynb", other case or separators); of several copies the newest is graded and the
-    note says which; an export (X.html, X.pdf) without the notebook is named as such."""
-    copies: dict[str, list[Path]] = {}
-    exports: dict[str, list[str]] = {}
-    others: list[Path] = []
-    for top, dirs, files in os.walk(submission, followlinks=False):
-        depth = len(Path(top).relative_to(submission).parts)
-        dirs[:] = sorted(d for d in dirs if not d.startswith(".") and depth < MAX_DEPTH)
-        for name in sorted(files):
-            path = Path(top) / name
-            nb = notebook_of(name, names)
-            if nb is not None:
-                copies.setdefault(nb, []).append(path)
-            elif export_of(name, names):
-                exports.setdefault(export_of(name, names), []).append(path.relative_to(submission).as_posix())
-            else:
-                others.append(path)
-    lone = [p for p in others if p.name.lower().endswith(".ipynb")]
-    if len(names) == 1 and not copies and lone:       # one notebook asked for: whatever its name
-        copies[names[0]] = lone
-        others = [p for p in others if p not in lone]
+    nothing followed; the rules of :func:`.names.find`); returns the notes for the student."""
+    found = find(submission, names)
     notes = []
-    for nb, paths in copies.items():
-        def newest(p):
-            try:
-                return (p.lstat().st_mtime, -len(p.parts))
-            except OSError:
-                return (0.0, 0)
-        paths.sort(key=newest, reverse=True)
-        shown = [printable(p.relative_to(submission).as_posix(), 100) for p in paths]
-        try:
-            data = read_regular(paths[0], grade.MAX_NOTEBOOK_BYTES)
-        except OSError as exc:
-            notes.append(f"{shown[0]}: not read ({printable(exc, 200)})")
-            continue
-        (dest / f"{nb}.ipynb").write_bytes(data)
-        if len(paths) > 1:
-            notes.append(f"{nb}: {len(paths)} copies were uploaded ({', '.join(shown)}); graded the "
-                         f"newest, {shown[0]}")
-        elif paths[0].name != f"{nb}.ipynb":
-            notes.append(f"graded {shown[0]} as {nb}.ipynb")
-    for nb, files in exports.items():
-        if nb not in copies:
-            notes.append(f"{nb}: only {', '.join(printable(f, 100) for f in files)} was uploaded, an "
-                         f"export, not the notebook; upload {nb}.ipynb (JupyterLab: File > Download)")
     for nb in names:
-        if nb not in copies and nb not in exports:
-            notes.append(f"{nb}.ipynb was not uploaded")
-    if others:
-        shown = [printable(p.relative_to(submission).as_posix(), 100) for p in others[:20]]
-        notes.append(f"ignored (not a notebook of this assignment): {', '.join(shown)}"
-                     + (f" and {len(others) - 20} more" if len(others) > 20 else ""))
-    return notes
+        path = found.chosen(nb)
+        if path is not None:
+            try:
+                (dest / f"{nb}.ipynb").write_bytes(read_regular(path, grade.MAX_NOTEBOOK_BYTES))
+            except OSError as exc:
+                notes.append(f"{shown(path.relative_to(submission).as_posix())[:100]}: not read "
+                             f"({printable(exc, 200)})")
+                continue
+        notes += found.notes(nb)
+    return notes + found.ignored_note()
 
 
 def files_test(graded: list[str], notes: list[str]) -> dict:
