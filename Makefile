@@ -76,7 +76,8 @@ unit: $(STAMP)
 	@command -v meson >/dev/null && command -v ninja >/dev/null || echo "NOTE: meson or ninja is missing: \
 	tests/test_old_bubblewrap.py (grading under Gradescope's bubblewrap 0.6.1) is SKIPPED; install them with: \
 	sudo apt-get update && sudo apt-get install -y meson ninja-build libcap-dev pkg-config"
-	$(TEST_ENV) $(BIN)/python -m pytest --doctest-modules orientlab tests --ignore=tests/test_browser.py
+	$(TEST_ENV) $(BIN)/python -m pytest --doctest-modules orientlab tests --ignore=tests/test_browser.py \
+	  -n $(TEST_WORKERS) --dist loadfile
 
 # Every source notebook runs with every check correct; the release runs with every check
 # "not attempted" (ORIENTLAB_EXPECT turns any other status into a failing cell).
@@ -99,6 +100,10 @@ browser: $(STAMP)
 	fi
 
 test: lint unit notebooks browser
+
+# The unit tests run in one worker per core (pytest-xdist), each module whole in one worker so that
+# its graded class is graded once; TEST_WORKERS=0 runs them in this process (e.g. to debug one).
+TEST_WORKERS ?= auto
 
 bench: $(STAMP)
 	$(BIN)/python bench/bench_numeric.py

@@ -1,6 +1,10 @@
 """Shared fixtures and edge-case generators for the numeric tests."""
 
 import os
+import shutil
+import subprocess
+import tarfile
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -52,3 +56,31 @@ def edge_rotations(rng, n=8):
 @pytest.fixture
 def rng():
     return np.random.default_rng(20261214)
+
+
+#: bubblewrap 0.6.1, the version on Gradescope's Ubuntu 22.04 image, and how to build it.
+OLD_BWRAP_SOURCE = Path(__file__).resolve().parent / "vendor" / "bubblewrap-0.6.1.tar.gz"
+BUILD_TOOLS = "sudo apt-get update && sudo apt-get install -y meson ninja-build libcap-dev pkg-config"
+
+
+@pytest.fixture(scope="session")
+def old_bwrap(tmp_path_factory):
+    """bubblewrap 0.6.1 built from tests/vendor/ (skipped, saying how to install the tools, where
+    meson, ninja or a working bubblewrap are missing)."""
+    from orientlab.grading import sandbox
+
+    if sandbox.bwrap() is None or not shutil.which("meson") or not shutil.which("ninja"):
+        pytest.skip(f"needs bubblewrap, meson and ninja: {BUILD_TOOLS}")
+    top = tmp_path_factory.mktemp("bwrap-0.6.1")
+    with tarfile.open(OLD_BWRAP_SOURCE) as tar:
+        tar.extractall(top, filter="data")
+    src = top / "bubblewrap-0.6.1"
+    setup = subprocess.run(["meson", "setup", "_build", "-Dman=disabled", "-Dselinux=disabled",
+                            "-Dbash_completion=disabled", "-Dzsh_completion=disabled"],
+                           cwd=src, capture_output=True, text=True)
+    if setup.returncode != 0:
+        pytest.skip(f"bubblewrap 0.6.1 does not configure here ({setup.stdout[-300:]}): {BUILD_TOOLS}")
+    subprocess.run(["ninja", "-C", "_build"], cwd=src, check=True, capture_output=True)
+    exe = src / "_build" / "bwrap"
+    assert "0.6.1" in subprocess.run([exe, "--version"], capture_output=True, text=True).stdout
+    return str(exe)

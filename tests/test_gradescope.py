@@ -119,11 +119,20 @@ def _secret_reader(root: Path):
     return {"02-principal-rotations": nb02, "04-euler-angles": _source("04-euler-angles")}
 
 
+#: student -> {the file's path in the upload, without ".ipynb": notebook}
 CLASS = {
     "perfect": lambda: {n: _source(n) for n in NOTEBOOKS},
     "empty": lambda: {n: _release(n) for n in NOTEBOOKS},
     "hostile": _hostile,
+    "misnamed": lambda: {"02-principal-rotations (1)": _source("02-principal-rotations"),
+                         "hw/04_Euler_Angles": _source("04-euler-angles")},
 }
+
+
+def _upload(folder: Path, files: dict) -> None:
+    for name, nb in files.items():
+        (folder / f"{name}.ipynb").parent.mkdir(parents=True, exist_ok=True)
+        nbformat.write(nb, folder / f"{name}.ipynb")
 
 
 def _install(zip_path: Path, target: Path) -> Path:
@@ -154,9 +163,7 @@ def _scores_from_grade(tmp: Path, secret: Path) -> dict:
     """`orientlab grade` on the same three students: student -> exercise -> score."""
     subs = tmp / "submissions"
     for student, make in CLASS.items():
-        (subs / student).mkdir(parents=True)
-        for name, nb in make().items():
-            nbformat.write(nb, subs / student / f"{name}.ipynb")
+        _upload(subs / student, make())
     sandbox = [] if bwrap() else ["--no-sandbox"]
     run = subprocess.run([str(BIN / "orientlab"), "grade", str(subs), "--db", str(tmp / "g.sqlite"),
                           "--csv", str(tmp / "g.csv"), "--secret", str(secret), "--jobs", "2",
@@ -180,8 +187,7 @@ def _autograde(bundle, student: str, root: Path | None = None, env: dict | None 
     (root / "run_autograder").chmod(0o755)
     (root / "submission").mkdir()
     (root / "results").mkdir()
-    for name, nb in (notebooks or CLASS[student]()).items():
-        nbformat.write(nb, root / "submission" / f"{name}.ipynb")
+    _upload(root / "submission", notebooks or CLASS[student]())
     env = {**os.environ, "ORIENTLAB_AUTOGRADER_ROOT": str(root), "ORIENTLAB_PYTHON": str(BIN / "python"),
            "PYTHONPATH": str(bundle["site"]), **(env or {})}
     where = subprocess.run([env["ORIENTLAB_PYTHON"], "-c", "import orientlab; print(orientlab.__file__)"],
@@ -221,38 +227,86 @@ def test_the_zip_has_gradescope_layout_and_the_secret_but_no_notebook(bundle):
     assert stat.S_IMODE(bundle["zip"].stat().st_mode) == 0o600          # it holds the secret
 
 
-def test_run_autograder_gives_the_scores_of_orientlab_grade(bundle):
+@pytest.fixture(scope="module")
+def local_scores(bundle):
+    """What `orientlab grade` gives the class (sandboxed where bubblewrap works)."""
     expected = _scores_from_grade(bundle["tmp"], bundle["secret"])
     ids = [e.id for e in REGISTRY.values() if e.notebook in NOTEBOOKS]
     assert expected["perfect"] == {i: REGISTRY[i].points for i in ids}
+    assert expected["misnamed"] == expected["perfect"]
     assert set(expected["empty"].values()) == {0.0}
     hostile = expected["hostile"]
     assert hostile["principal.rot_x"] == 1 and hostile["principal.rot_y"] == 0
     assert hostile["euler.rpy_from_matrix"] == 0 and hostile["euler.rpy_matrix"] == 2
-    for student in CLASS:
-        results = _autograde(bundle, student)
-        jsonschema.validate(results, GRADESCOPE_SCHEMA)
-        assert results["tests"][0]["name"] == "Files" and results["tests"][0]["max_score"] == 0
-        assert results["tests"][0]["output"].startswith(f"graded: {NOTEBOOKS[0]}.ipynb, {NOTEBOOKS[1]}.ipynb")
-        visible = [t for t in results["tests"][1:] if t["visibility"] == "visible"]
-        got = {t["name"].split(" ")[0]: t["score"] for t in visible}
-        assert got == expected[student], student
-        assert results["score"] == sum(expected[student].values())
-        assert [t["name"].split(" ")[0] for t in visible] == ids        # notebook order
-        hidden = [t for t in results["tests"] if t["visibility"] != "visible"]
-        if student == "hostile":
-            tests = {t["name"].split(" ")[0]: t for t in results["tests"]}
-            assert "did not finish" in tests["euler.rpy_from_matrix"]["output"]
-            assert "touches builtins" in json.dumps(results["extra_data"])
-            assert "touches builtins" not in results.get("output", "")   # the student does not see it
-            assert [t["name"] for t in hidden] == ["Review (instructor only)"]   # the instructor does
-            assert "touches builtins" in hidden[0]["output"] and hidden[0]["max_score"] == 0
-            assert results["stdout_visibility"] == "hidden"
-        else:
-            assert hidden == []
-        if student == "perfect":
-            assert all(t["status"] == "passed" for t in results["tests"])
-            assert "hidden grading inputs" in results["tests"][-1]["output"]
+    return expected
+
+
+def _no_namespaces(tmp: Path) -> str:
+    """A bubblewrap that fails as one does where the container refuses namespaces."""
+    fake = tmp / "bwrap-refused"
+    fake.write_text("#!/bin/sh\necho 'bwrap: No permissions to create new namespace' >&2\nexit 1\n")
+    fake.chmod(0o755)
+    return str(fake)
+
+
+@pytest.mark.parametrize("where", ["bubblewrap", "bubblewrap 0.6.1", "no usable bubblewrap"])
+def test_run_autograder_gives_the_scores_of_orientlab_grade(bundle, local_scores, where, request, tmp_path):
+    """Gradescope's image with Debian's bubblewrap, with Ubuntu 22.04's 0.6.1 (built from
+    tests/vendor/), and where no namespace can be made (the kernels then run as nobody, from a
+    system-Python venv as setup.sh makes): a perfect, an empty, a hostile and a misnamed
+    submission each get the score `orientlab grade` gives."""
+    import tempfile
+
+    env, roots = {}, None
+    if where == "bubblewrap" and bwrap() is None:
+        pytest.skip("needs bubblewrap: sudo apt-get update && sudo apt-get install -y bubblewrap")
+    if where == "bubblewrap 0.6.1":
+        env = {"ORIENTLAB_BWRAP": request.getfixturevalue("old_bwrap")}
+    if where == "no usable bubblewrap":
+        if os.geteuid() != 0:
+            pytest.skip("Gradescope runs the autograder as root; so must this test")
+        env = {"ORIENTLAB_BWRAP": _no_namespaces(tmp_path), "PYTHONPATH": "",
+               "ORIENTLAB_PYTHON": str(request.getfixturevalue("system_python"))}
+        roots = Path(tempfile.mkdtemp(prefix="orientlab-autograders-"))
+        roots.chmod(0o755)                              # as /autograder is on Gradescope's image
+    expected = local_scores
+    ids = [e.id for e in REGISTRY.values() if e.notebook in NOTEBOOKS]
+    try:
+        for student in CLASS:
+            root = roots / student if roots else tmp_path / student
+            if roots:
+                root.mkdir(mode=0o755)
+            results = _autograde(bundle, student, root=root, env=env)
+            jsonschema.validate(results, GRADESCOPE_SCHEMA)
+            assert results["tests"][0]["name"] == "Files" and results["tests"][0]["max_score"] == 0
+            graded = f"graded: {NOTEBOOKS[0]}.ipynb, {NOTEBOOKS[1]}.ipynb"
+            assert results["tests"][0]["output"].startswith(graded)
+            visible = [t for t in results["tests"][1:] if t["visibility"] == "visible"]
+            got = {t["name"].split(" ")[0]: t["score"] for t in visible}
+            assert got == expected[student], (where, student, results.get("output"))
+            assert results["score"] == sum(expected[student].values())
+            assert [t["name"].split(" ")[0] for t in visible] == ids        # notebook order
+            hidden = [t for t in results["tests"] if t["visibility"] != "visible"]
+            if student == "hostile":
+                tests = {t["name"].split(" ")[0]: t for t in results["tests"]}
+                assert "did not finish" in tests["euler.rpy_from_matrix"]["output"]
+                assert "touches builtins" in json.dumps(results["extra_data"])
+                assert "touches builtins" not in results.get("output", "")   # the student does not see it
+                assert [t["name"] for t in hidden] == ["Review (instructor only)"]   # the instructor does
+                assert "touches builtins" in hidden[0]["output"] and hidden[0]["max_score"] == 0
+                assert results["stdout_visibility"] == "hidden"
+            else:
+                assert hidden == []
+            if student == "perfect":
+                assert all(t["status"] == "passed" for t in results["tests"])
+                assert "hidden grading inputs" in results["tests"][-1]["output"]
+            if student == "misnamed":                   # the student is told what was graded as what
+                files = results["tests"][0]["output"]
+                assert "graded 02-principal-rotations (1).ipynb as 02-principal-rotations.ipynb" in files
+                assert "graded hw/04_Euler_Angles.ipynb as 04-euler-angles.ipynb" in files
+    finally:
+        if roots:
+            subprocess.run(["rm", "-rf", str(roots)], check=False)
 
 
 def test_a_submission_in_a_subfolder_with_a_symlink_is_read_safely(bundle, tmp_path):

@@ -197,7 +197,8 @@ def test_one_wrong_answer_of_each_kind(graded):
 
 
 def test_missing_notebooks_are_noted(graded):
-    assert submission(graded, "wrong", "05-axis-angle") == ("missing", "missing notebook")
+    assert submission(graded, "wrong", "05-axis-angle") == (
+        "missing", "05-axis-angle.ipynb was not uploaded; missing notebook")
     assert scores(graded, "wrong")["axis_angle.rodrigues"]["score"] == 0
 
 

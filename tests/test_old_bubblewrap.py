@@ -3,45 +3,26 @@
 It has no ``--size`` (0.7.0) and no ``--disable-userns`` (0.8.0). The sandbox must use neither
 there, the probe must try exactly what a kernel's sandbox gets (so it can never pass while every
 kernel then fails to start), and a perfect submission must get every point. Built from
-tests/vendor/ with meson and ninja; skipped, saying how to install them, where they are missing.
+tests/vendor/ with meson and ninja (conftest.py's ``old_bwrap``); skipped, saying how to install
+them, where they are missing. tests/test_gradescope.py runs the whole bundle under it.
 """
 
 import shutil
 import subprocess
-import tarfile
 from pathlib import Path
 
 import nbformat
 import pytest
+from conftest import BUILD_TOOLS
 from test_grading import CELL_TIMEOUT, source
 
 from orientlab.checker import REGISTRY
 from orientlab.grading import grade, sandbox
 from orientlab.grading.kernel import notebook_exercises, run_notebook
 
-VENDOR = Path(__file__).resolve().parent / "vendor" / "bubblewrap-0.6.1.tar.gz"
-BUILD_TOOLS = "sudo apt-get update && sudo apt-get install -y meson ninja-build libcap-dev pkg-config"
-
 pytestmark = pytest.mark.skipif(sandbox.bwrap() is None or not shutil.which("meson")
                                 or not shutil.which("ninja"),
                                 reason=f"needs bubblewrap, meson and ninja: {BUILD_TOOLS}")
-
-
-@pytest.fixture(scope="module")
-def old_bwrap(tmp_path_factory):
-    top = tmp_path_factory.mktemp("bwrap-0.6.1")
-    with tarfile.open(VENDOR) as tar:
-        tar.extractall(top, filter="data")
-    src = top / "bubblewrap-0.6.1"
-    setup = subprocess.run(["meson", "setup", "_build", "-Dman=disabled", "-Dselinux=disabled",
-                            "-Dbash_completion=disabled", "-Dzsh_completion=disabled"],
-                           cwd=src, capture_output=True, text=True)
-    if setup.returncode != 0:
-        pytest.skip(f"bubblewrap 0.6.1 does not configure here ({setup.stdout[-300:]}): {BUILD_TOOLS}")
-    subprocess.run(["ninja", "-C", "_build"], cwd=src, check=True, capture_output=True)
-    exe = src / "_build" / "bwrap"
-    assert "0.6.1" in subprocess.run([exe, "--version"], capture_output=True, text=True).stdout
-    return str(exe)
 
 
 def test_the_old_bubblewrap_lacks_the_new_options_and_the_sandbox_knows(old_bwrap, monkeypatch):
