@@ -76,7 +76,7 @@ unit: $(STAMP)
 	@command -v meson >/dev/null && command -v ninja >/dev/null || echo "NOTE: meson or ninja is missing: \
 	tests/test_old_bubblewrap.py (grading under Gradescope's bubblewrap 0.6.1) is SKIPPED; install them with: \
 	sudo apt-get update && sudo apt-get install -y meson ninja-build libcap-dev pkg-config"
-	$(TEST_ENV) $(BIN)/python -m pytest --doctest-modules orientlab tests --ignore=tests/test_browser.py \
+	$(TEST_ENV) $(BIN)/python -m pytest --doctest-modules orientlab tests --ignore-glob="*test_browser*.py" \
 	  -n $(TEST_WORKERS) --dist loadfile
 
 # Every source notebook runs with every check correct; the release runs with every check
@@ -93,7 +93,7 @@ notebooks: $(STAMP)
 # /usr/bin/chromium is missing.
 browser: $(STAMP)
 	@if [ -x /usr/bin/chromium ]; then \
-	  $(BIN)/python -m pytest -p no:cacheprovider -q tests/test_browser.py; \
+	  $(BIN)/python -m pytest -p no:cacheprovider -q tests/test_browser*.py; \
 	else \
 	  echo "SKIPPED the browser test: /usr/bin/chromium is missing."; \
 	  echo "  install it with: sudo apt-get update && sudo apt-get install -y chromium fonts-liberation"; \

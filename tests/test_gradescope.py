@@ -188,6 +188,11 @@ def _autograde(bundle, student: str, root: Path | None = None, env: dict | None 
     (root / "submission").mkdir()
     (root / "results").mkdir()
     _upload(root / "submission", notebooks or CLASS[student]())
+    (root / "submission_metadata.json").write_text(json.dumps({   # as Gradescope writes it
+        "id": 4242, "created_at": "2026-12-01T14:22:32.365935-07:00", "submission_method": "upload",
+        "assignment": {"id": 25828, "title": "Euler angles", "total_points": "11.0"},
+        "users": [{"email": f"{student}@example.edu", "id": 1234, "name": student}],
+        "previous_submissions": []}))
     env = {**os.environ, "ORIENTLAB_AUTOGRADER_ROOT": str(root), "ORIENTLAB_PYTHON": str(BIN / "python"),
            "PYTHONPATH": str(bundle["site"]), **(env or {})}
     where = subprocess.run([env["ORIENTLAB_PYTHON"], "-c", "import orientlab; print(orientlab.__file__)"],
@@ -287,6 +292,8 @@ def test_run_autograder_gives_the_scores_of_orientlab_grade(bundle, local_scores
             assert results["score"] == sum(expected[student].values())
             assert [t["name"].split(" ")[0] for t in visible] == ids        # notebook order
             hidden = [t for t in results["tests"] if t["visibility"] != "visible"]
+            assert results["extra_data"]["submission"]["submission_id"] == 4242     # instructor only
+            assert f"{student}@example.edu" not in json.dumps([results.get("output"), *visible])
             if student == "hostile":
                 tests = {t["name"].split(" ")[0]: t for t in results["tests"]}
                 assert "did not finish" in tests["euler.rpy_from_matrix"]["output"]
@@ -465,3 +472,12 @@ def test_an_installed_orientlab_builds_the_same_bundle(bundle, tmp_path):
             return wheel, code, z.read("requirements.txt"), z.read("setup.sh")
 
     assert contents(tmp_path / "b.zip") == contents(bundle["zip"])
+
+
+@pytest.mark.parametrize("content", ["", "not json", "[1, 2]", '{"users": "nobody"}', '{"users": [3]}'])
+def test_a_submission_metadata_file_that_is_not_gradescopes_never_stops_the_grading(tmp_path, content):
+    from orientlab.grading.gradescope import submission_metadata
+
+    (tmp_path / "submission_metadata.json").write_text(content)
+    meta = submission_metadata(tmp_path)
+    assert meta == {} or meta["users"] == []

@@ -203,6 +203,20 @@ def _unprivileged(root: Path) -> int | None:
     return NOBODY
 
 
+def submission_metadata(root: Path) -> dict:
+    """What Gradescope says of this submission (``submission_metadata.json``: its id, time and
+    users), reduced to those fields; {} where the file is missing or not what Gradescope writes
+    (it never stops the grading)."""
+    try:
+        meta = json.loads(read_regular(root / "submission_metadata.json", 1_000_000))
+        users = [{k: printable(u.get(k, ""), 200) for k in ("id", "name", "email")}
+                 for u in meta.get("users") or [] if isinstance(u, dict)]
+        return {"submission_id": meta.get("id"), "created_at": printable(meta.get("created_at", ""), 60),
+                "users": users}
+    except (OSError, ValueError, TypeError, AttributeError):
+        return {}
+
+
 def run(root="/autograder") -> dict:
     """Grade ``root/submission`` into ``root/results/results.json``; returns the results."""
     root = Path(root)
@@ -246,6 +260,11 @@ def run(root="/autograder") -> dict:
     if notes:
         results["output"] = (results.get("output", "") + "\n" + "\n".join(notes)).strip()
     results["tests"].insert(0, files_test(graded, notes))
+    meta = submission_metadata(root)
+    if meta:                              # which submission this is, for the instructor only
+        results.setdefault("extra_data", {})["submission"] = meta
+        who = ", ".join(f"{u['name']} <{u['email']}>" for u in meta["users"])
+        print(f"submission {meta['submission_id']} of {who or 'unknown users'}, {meta['created_at']}")
     for flag in results.get("extra_data", {}).get("review", []):   # stdout: instructors only
         print(f"review: {flag}")
     write_atomic(results_path, json.dumps(results, indent=1))
