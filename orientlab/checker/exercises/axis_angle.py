@@ -8,6 +8,7 @@ import orientlab as ol
 
 from .base import (
     AWAY,
+    AXIS_NOT_NORMALISED,
     DECADES,
     NEAR_SINGULAR,
     Diagnosis,
@@ -124,16 +125,18 @@ EXERCISES = [
             Diagnosis("unnormalised axis",
                       "Right for a unit axis, wrong for a longer or shorter one: normalise the axis "
                       "first (v = axis / |axis|).", variant=_rodrigues_raw_axis,
-                      hint="v = axis / np.linalg.norm(axis)"),
+                      hint="v = axis / np.linalg.norm(axis)", label=AXIS_NOT_NORMALISED),
             Diagnosis("transpose",
                       "This is the transpose: the rotation by -angle. Check the sign of the "
                       "sin(φ) v^ term and your hat matrix.", repair=lambda o, *a: o.T,
-                      hint="v^ x = v × x: the hat matrix of e_z sends e_x to e_y."),
+                      hint="v^ x = v × x: the hat matrix of e_z sends e_x to e_y.",
+                      label="sign of the sin(φ) term flipped: the rotation by -φ"),
             degrees_input(ol.matrix_from_axis_angle),
             Diagnosis("half angle",
                       "You rotated by half the angle: φ / 2 belongs in the quaternion, not in "
                       "Rodrigues' formula.", variant=lambda a, t: ol.matrix_from_axis_angle(a, t / 2),
-                      hint="cos(φ) and sin(φ), with the full angle."),
+                      hint="cos(φ) and sin(φ), with the full angle.",
+                      label="half the angle in Rodrigues' formula"),
         ),
         hints=("R = cos(φ) 1 + (1 - cos(φ)) v v^T + sin(φ) v^, with v a unit vector.",),
     ),
@@ -149,27 +152,31 @@ EXERCISES = [
                       "R - R^T = 0 and sin(φ) = 0. Any unit axis with angle 0 is right: return "
                       "one (e.g. [1, 0, 0]) when the angle is 0.",
                       test=nan_at("identity"), where=tagged("identity"),
-                      hint="Test for φ == 0 (or a tiny sin φ) before dividing by it."),
+                      hint="Test for φ == 0 (or a tiny sin φ) before dividing by it.",
+                      label="returns NaN at angle 0"),
             Diagnosis("nan at pi",
                       "Your function returns NaN (or inf) at angle π: there R - R^T = 0, so "
                       "dividing by sin(φ) fails. At φ = π, R + 1 = 2 v v^T: its largest "
                       "column is along the axis.", test=nan_at("pi"), where=tagged("pi"),
-                      hint="At φ = π, R = 2 v v^T - 1: the largest column of R + 1 points along v."),
+                      hint="At φ = π, R = 2 v v^T - 1: the largest column of R + 1 points along v.",
+                      label="returns NaN at angle π"),
             Diagnosis("wrong at pi",
                       "Right for ordinary rotations, wrong at (or very near) angle π: there "
                       "R - R^T is almost 0, so (R - R^T) / (2 sin φ) is rounding noise. Use the "
                       "symmetric part there: R + R^T - 2 cos(φ) 1 = 2 (1 - cos φ) v v^T.",
                       test=wrong_at("pi"), where=tagged("pi"),
-                      hint="At φ = π, R = 2 v v^T - 1: the largest column of R + 1 points along v."),
+                      hint="At φ = π, R = 2 v v^T - 1: the largest column of R + 1 points along v.",
+                      label="wrong at or near angle π"),
             Diagnosis("unnormalised axis",
                       "Your axis is not a unit vector (sin(φ) v or 2 sin(φ) v, say): divide it by "
                       "its length.", repair=_normalise_axis,
-                      hint="axis / np.linalg.norm(axis)"),
+                      hint="axis / np.linalg.norm(axis)", label="returned axis not of unit length"),
             degrees_output("Your angle is in degrees; the workbook works in radians.", which=3),
             Diagnosis("transpose",
                       "This is the axis-angle of R^T, the inverse rotation: check the sign of "
                       "your (R - R^T) term.", repair=_transpose_axis_angle,
-                      hint="R - R^T = 2 sin(φ) v^: its (3, 2) entry is 2 sin(φ) v1."),
+                      hint="R - R^T = 2 sin(φ) v^: its (3, 2) entry is 2 sin(φ) v1.",
+                      label="the axis-angle of the inverse rotation (R^T)"),
         ),
         hints=("tr R = 1 + 2 cos(φ) and R - R^T = 2 sin(φ) v^.",
                "At φ = π, R = 2 v v^T - 1: the largest column of R + 1 points along v."),

@@ -18,6 +18,13 @@ A :class:`Diagnosis` recognises a misconception in one of three ways:
   (probe tags) it explains only the wrong outputs at those probes, so two such mistakes (NaN at
   the identity *and* wrong at pi) are named together.
 
+Each diagnosis has a ``key`` (a short tag: the gradebook, Gradescope's tags) and a ``label``: the
+mistake in plain words, as the class report names it.  Two diagnoses share a label when they are
+the same misconception (signs of the sines swapped in R_x and in the factors of R_rpy); they get
+different labels when they only share a key ("transpose" is R^T x in one exercise and the sign of
+Rodrigues' sin term in another).  The labels used by several exercises are defined once below,
+and so are the labels of what the checker says when it names no mistake (:data:`UNNAMED`).
+
 Probes carry ``tags`` ("exact lock", "near lock", "pi", "identity", "non-unit") that tests and
 diagnoses read instead of matching label text.
 
@@ -88,6 +95,7 @@ class Diagnosis:
     raw: bool = False                  # variant compared with a result of the wrong shape
     where: frozenset = frozenset()     # test: the probe tags whose wrong outputs it explains
     hint: str = ""
+    label: str = ""                    # the mistake in plain words (the class report's name for it)
 
 
 @dataclass(frozen=True)
@@ -223,11 +231,52 @@ def not_orthonormal(outputs, probes, wrong):
     return any(np.isfinite(o).all() and np.abs(o.T @ o - np.eye(3)).max() > 1e-6 for o in outputs)
 
 
+# --- the mistakes in plain words: labels several exercises share ------------------------------
+
+SINES_SWAPPED = "signs of the sines swapped: the rotation by -θ"
+NOT_ORTHONORMAL = "not orthonormal, so not a rotation"
+ENTRYWISE_PRODUCT = "entry-by-entry * where a product belongs"
+FIXED_AXES = "fixed axes for moving ones (Rx Ry Rz order)"
+ROLL_YAW_SWAPPED = "roll and yaw swapped"
+RETURNS_DEGREES = "returns degrees, not radians"
+READS_DEGREES = "reads the angle as degrees"
+AXIS_NOT_NORMALISED = "axis not normalised"
+SCALAR_LAST = "scalar last [x, y, z, w], not first"
+Q_STAR_P_Q = "q* p q: rotates the other way"
+
+#: What the checker says when it names no misconception (keys from ``checker.core``), in plain
+#: words: counted per exercise, never ranked as a habit.
+UNNAMED = {
+    "unknown": "wrong, no named mistake",
+    "exception": "raised an exception",
+    "timeout": "did not finish in time",
+    "died": "crashed the check",
+    "nan": "returned NaN or inf",
+    "low precision": "right only to about 1e-4 (float32 or rounding)",
+    "unfinished dependency": "calls a function that is not finished",
+    "dependency": "right, but calls a wrong answer of another exercise (counted there)",
+}
+
+
+def diagnoses_named(ex: Exercise, diagnosis: str, message: str) -> list[Diagnosis]:
+    """The diagnoses of ``ex`` behind a recorded verdict: ``diagnosis`` is its key, or two joined
+    by ``+``; ``message`` what the student was shown, which tells apart two diagnoses of one key
+    (one factor transposed, or the whole product).  Keys that are not ``ex``'s misconceptions
+    (``unknown``, ``exception``, ...) are left out; for a message this version of the checker
+    does not write, the first diagnosis of that key stands."""
+    found = []
+    for key in filter(None, (diagnosis or "").split("+")):
+        same_key = [d for d in ex.diagnoses if d.key == key]
+        if same_key:
+            found.append(next((d for d in same_key if d.message in (message or "")), same_key[0]))
+    return found
+
+
 # --- factories for the recurring mistakes ----------------------------------------------------
 
-def transposed_output(message, hint=""):
+def transposed_output(message, hint="", label=""):
     """The student's matrix is the transpose of the answer (R_ba for R_ab)."""
-    return Diagnosis("transpose", message, repair=lambda o, *a: o.T, hint=hint)
+    return Diagnosis("transpose", message, repair=lambda o, *a: o.T, hint=hint, label=label)
 
 
 def degrees_output(message="Your angles are in degrees; the workbook works in radians.",
@@ -238,23 +287,25 @@ def degrees_output(message="Your angles are in degrees; the workbook works in ra
         o[which] = np.deg2rad(o[which])
         return o
     return Diagnosis("degrees", message, repair=repair,
-                     hint=hint or "np.arctan2 and friends return radians; do not convert.")
+                     hint=hint or "np.arctan2 and friends return radians; do not convert.",
+                     label=RETURNS_DEGREES)
 
 
 def degrees_input(reference, message="Your function treats the angle as degrees; angles are in "
                   "radians.", hint="np.sin and np.cos take radians: no np.radians / np.deg2rad."):
     """The student's function converts its (radian) angle input as if it were degrees."""
     return Diagnosis("degrees", message, variant=lambda axis, angle: reference(axis, np.deg2rad(angle)),
-                     hint=hint)
+                     hint=hint, label=READS_DEGREES)
 
 
 def scalar_last_output(message, hint="Scalar first: q = [q0, q1, q2, q3] with q0 = cos(phi/2)."):
     """The student's quaternion is scalar-last [x, y, z, w]."""
-    return Diagnosis("scalar-last", message, repair=lambda o, *a: np.r_[o[3], o[:3]], hint=hint)
+    return Diagnosis("scalar-last", message, repair=lambda o, *a: np.r_[o[3], o[:3]], hint=hint,
+                     label=SCALAR_LAST)
 
 
-def reversed_order(message, variant, hint=""):
-    return Diagnosis("reversed order", message, variant=variant, hint=hint)
+def reversed_order(message, variant, hint="", label=""):
+    return Diagnosis("reversed order", message, variant=variant, hint=hint, label=label)
 
 
 def float_args(*args):

@@ -7,6 +7,8 @@ import numpy as np
 import orientlab as ol
 
 from .base import (
+    ENTRYWISE_PRODUCT,
+    NOT_ORTHONORMAL,
     Diagnosis,
     Exercise,
     Probe,
@@ -102,16 +104,17 @@ EXERCISES = [
             Diagnosis("transpose",
                       "This maps the other way: R_ab^T x = R_ba x takes a point from frame a to "
                       "frame b. (x @ R is the same as R^T x.) Use x^a = R_ab x^b.",
-                      variant=lambda R, x: R.T @ x,
+                      variant=lambda R, x: R.T @ x, label="maps the point the wrong way (R^T x)",
                       hint="The source frame is the right index of R_ab: x_b goes on the right."),
             Diagnosis("elementwise product",
                       "`*` multiplies entry by entry (R_ab * x_b is a 3x3 array); use the matrix "
                       "product `R_ab @ x_b`.", variant=lambda R, x: R * x, raw=True,
+                      label=ENTRYWISE_PRODUCT,
                       hint="`@` is the matrix product in numpy; `*` is entry by entry."),
             Diagnosis("elementwise product",
                       "`*` multiplies entry by entry; summing (R * x) over its rows is not R x. Use "
                       "the matrix product `R_ab @ x_b`.",
-                      variant=lambda R, x: (R * x).sum(axis=0),
+                      variant=lambda R, x: (R * x).sum(axis=0), label=ENTRYWISE_PRODUCT,
                       hint="`@` is the matrix product in numpy; `*` is entry by entry."),
         ),
         hints=("The source frame is the right index of R_ab.",),
@@ -125,19 +128,22 @@ EXERCISES = [
             reversed_order("The product is in the reversed order: R_bc R_ab. Use the index rule: "
                            "R_ac = R_ab R_bc, the inner indices (b, b) are equal.",
                            variant=lambda A, B: B @ A,
-                           hint="Indices pair up: destination, intermediate, source."),
+                           hint="Indices pair up: destination, intermediate, source.",
+                           label="product in the reversed order (R_bc R_ab)"),
             Diagnosis("elementwise product",
                       "This is the elementwise product: `*` multiplies numpy arrays entry by "
                       "entry. Use the matrix product `@`.", variant=lambda A, B: A * B,
+                      label=ENTRYWISE_PRODUCT,
                       hint="`@` is the matrix product in numpy; `*` is entry by entry."),
             transposed_output("The result is the transpose (inverse) of R_ac: that is R_ca = R_ac^T.",
-                              hint="R_ac takes points from frame c to frame a."),
+                              hint="R_ac takes points from frame c to frame a.",
+                              label="the inverse of the product (R_ca for R_ac)"),
             Diagnosis("transpose",
                       "One factor is transposed: R_ab^T = R_ba goes the other way.",
-                      variant=lambda A, B: A.T @ B),
+                      variant=lambda A, B: A.T @ B, label="one factor transposed (R_ba for R_ab)"),
             Diagnosis("transpose",
                       "One factor is transposed: R_bc^T = R_cb goes the other way.",
-                      variant=lambda A, B: A @ B.T),
+                      variant=lambda A, B: A @ B.T, label="one factor transposed (R_ba for R_ab)"),
         ),
         hints=("Write x^a = R_ab x^b and x^b = R_bc x^c, and substitute.",
                "Indices pair up: destination, intermediate, source."),
@@ -153,24 +159,28 @@ EXERCISES = [
                       "For one input your result has det = -1: it is a reflection, not a rotation. "
                       "That is what the lecture's U V^T gives when det(U V^T) = -1; use "
                       "U diag(1, 1, det(U V^T)) V^T.", test=_reflection_output,
-                      hint="Check np.linalg.det of your result for an input close to a reflection."),
+                      hint="Check np.linalg.det of your result for an input close to a reflection.",
+                      label="a reflection: U V^T without the det fix"),
             Diagnosis("not orthonormal",
                       "Your result is not orthonormal (R^T R is not the identity), so it is not "
                       "a rotation. Take the SVD M = U S V^T and drop S.", test=not_orthonormal,
+                      label=NOT_ORTHONORMAL,
                       hint="np.linalg.svd(M) returns U, S and V^T (already transposed)."),
             Diagnosis("V for V^T",
                       "You transposed V^T once more: np.linalg.svd returns U, S and V^T (already "
                       "transposed), so the nearest rotation is U diag(1, 1, d) Vt, not U ... Vt.T.",
-                      variant=_svd_v_not_vt,
+                      variant=_svd_v_not_vt, label="V^T transposed once too often (Vt.T)",
                       hint="U, S, Vt = np.linalg.svd(M): Vt is V^T."),
             Diagnosis("gram-schmidt",
                       "Your result is a rotation, but not the nearest one: Gram-Schmidt (or QR) keeps "
                       "the first column's direction and pushes the whole error into the others. The "
                       "SVD spreads it: U diag(1, 1, det(U V^T)) V^T.", variant=_gram_schmidt,
+                      label="Gram-Schmidt or QR: a rotation, not the nearest",
                       hint="The nearest rotation comes from the SVD, not from QR."),
             Diagnosis("not nearest",
                       "Your result is a rotation, but not the nearest one to M. The SVD gives the "
                       "nearest: U diag(1, 1, det(U V^T)) V^T.", test=_rotation_not_nearest,
+                      label="a rotation, but not the nearest one",
                       hint="The nearest rotation comes from the SVD: M = U S V^T."),
         ),
         hints=("np.linalg.svd(M) returns U, S and V^T (already transposed).",

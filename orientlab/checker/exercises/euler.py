@@ -11,7 +11,10 @@ import orientlab as ol
 from .base import (
     AWAY,
     DECADES,
+    FIXED_AXES,
     NEAR_SINGULAR,
+    ROLL_YAW_SWAPPED,
+    SINES_SWAPPED,
     Diagnosis,
     Exercise,
     Probe,
@@ -128,23 +131,26 @@ EXERCISES = [
                            "Rz(θ3) Ry(θ2) Rx(θ1).",
                            variant=lambda: (lambda S: S.rot_x(S.theta1) * S.rot_y(S.theta2)
                                             * S.rot_z(S.theta3))(_sym()),
-                           hint="The rightmost factor acts first on a point: roll, then pitch, then yaw."),
+                           hint="The rightmost factor acts first on a point: roll, then pitch, then yaw.",
+                           label=FIXED_AXES),
             Diagnosis("swapped angles",
                       "Roll and yaw are swapped: θ1 (roll) belongs to Rx and θ3 (yaw) to Rz.",
                       variant=lambda: (lambda S: S.rot_z(S.theta1) * S.rot_y(S.theta2)
                                        * S.rot_x(S.theta3))(_sym()),
-                      hint="θ1 = roll about x, θ2 = pitch about y, θ3 = yaw about z."),
+                      hint="θ1 = roll about x, θ2 = pitch about y, θ3 = yaw about z.",
+                      label=ROLL_YAW_SWAPPED),
             Diagnosis("transpose",
                       "This is the transpose (inverse) of the roll-pitch-yaw matrix: the product "
                       "of the three transposed factors in the reversed order.",
                       variant=lambda: _sym().rpy_matrix().T,
-                      hint="Multiply Rz(θ3) * Ry(θ2) * Rx(θ1), in that order."),
+                      hint="Multiply Rz(θ3) * Ry(θ2) * Rx(θ1), in that order.",
+                      label="the inverse matrix (R^T of roll-pitch-yaw)"),
             Diagnosis("transposed factors",
                       "Each of your principal rotations is transposed (the rotation by -θ): check "
                       "the signs of the sines in R_x, R_y and R_z first.",
                       variant=lambda: (lambda S: S.rot_z(S.theta3).T * S.rot_y(S.theta2).T
                                        * S.rot_x(S.theta1).T)(_sym()),
-                      hint="Check your R_x, R_y and R_z against notebook 02."),
+                      hint="Check your R_x, R_y and R_z against notebook 02.", label=SINES_SWAPPED),
         ),
         hints=("Multiply the three principal rotations; sympy does the algebra.",
                "The rightmost factor acts first on a point: roll, then pitch, then yaw."),
@@ -161,21 +167,24 @@ EXERCISES = [
                       "There roll and yaw are not unique; any pair with the right combination is "
                       "correct, so set one of them (e.g. roll = 0) and solve for the other with atan2.",
                       test=nan_at("exact lock", "near lock"), where=tagged("exact lock", "near lock"),
-                      hint="At gimbal lock r11 = r21 = r32 = r33 = 0: atan2(0, 0) tells you nothing."),
+                      hint="At gimbal lock r11 = r21 = r32 = r33 = 0: atan2(0, 0) tells you nothing.",
+                      label="returns NaN at gimbal lock"),
             Diagnosis("swapped angles",
                       "You returned (yaw, pitch, roll); the order asked for is (roll, pitch, yaw).",
-                      repair=_swap, hint="Return roll first: (θ1, θ2, θ3)."),
+                      repair=_swap, hint="Return roll first: (θ1, θ2, θ3).", label=ROLL_YAW_SWAPPED),
             degrees_output(),
             Diagnosis("transpose",
                       "These are the angles of R^T (the inverse rotation): check which entries "
                       "hold -sin(pitch), and the signs in your atan2 calls.",
                       variant=lambda R: _rpy(R.T),
-                      hint="r31 = -sin(θ2), r32 = sin(θ1) cos(θ2), r21 = cos(θ2) sin(θ3)."),
+                      hint="r31 = -sin(θ2), r32 = sin(θ1) cos(θ2), r21 = cos(θ2) sin(θ3).",
+                      label="the angles of the inverse rotation (R^T)"),
             Diagnosis("intrinsic vs extrinsic",
                       "You decomposed R as Rx(roll) Ry(pitch) Rz(yaw), the other order (the same "
                       "rotations about the fixed axes instead of the moving ones). Roll-pitch-yaw "
                       "is R = Rz(yaw) Ry(pitch) Rx(roll): r31 = -sin(pitch).",
-                      variant=_euler_xyz, hint="In Rz Ry Rx the entry r31 is -sin(θ2)."),
+                      variant=_euler_xyz, hint="In Rz Ry Rx the entry r31 is -sin(θ2).",
+                      label=FIXED_AXES),
             Diagnosis("no lock branch",
                       "Right away from gimbal lock, wrong exactly at it (pitch = ±90 degrees with "
                       "exact zeros, as a hand-written frame has): there r32 = r33 = 0 and "
@@ -184,14 +193,16 @@ EXERCISES = [
                       "from the entries that still hold it (r12, r22).",
                       test=wrong_at("exact lock"), where=tagged("exact lock"),
                       hint="At pitch = +90 degrees, R = [[0, sin(r - y), cos(r - y)], "
-                           "[0, cos(r - y), -sin(r - y)], [-1, 0, 0]]."),
+                           "[0, cos(r - y), -sin(r - y)], [-1, 0, 0]].",
+                      label="no special case exactly at gimbal lock"),
             Diagnosis("snaps near lock",
                       "Right at gimbal lock and away from it, wrong close to it (pitch near, not at, "
                       "±90 degrees): your function treats a rotation near the lock as locked, "
                       "and the matrix of the angles you return is not R. Only take the lock branch "
                       "when cos(pitch) is exactly 0 (or use atan2 throughout).",
                       test=wrong_at("near lock"), where=tagged("near lock"),
-                      hint="Pitch from atan2(-r31, sqrt(r11^2 + r21^2)) is accurate next to the lock."),
+                      hint="Pitch from atan2(-r31, sqrt(r11^2 + r21^2)) is accurate next to the lock.",
+                      label="treats near gimbal lock as locked"),
         ),
         hints=("r31 = -sin(θ2); use atan2 on pairs of entries for θ1 and θ3.",
                "At gimbal lock r31 = ∓1 and only θ1 - θ3 (or θ1 + θ3) is determined."),

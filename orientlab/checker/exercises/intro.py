@@ -6,7 +6,7 @@ import numpy as np
 
 import orientlab as ol
 
-from .base import Diagnosis, Exercise, Probe, not_orthonormal
+from .base import NOT_ORTHONORMAL, Diagnosis, Exercise, Probe, not_orthonormal
 
 
 def _value_probe():
@@ -28,7 +28,7 @@ EXERCISES = [
         reference=lambda: np.eye(3), output="matrix", probes=_value_probe,
         section="Your first exercise",
         diagnoses=(Diagnosis("not orthonormal", "This matrix is not a rotation: R^T R must be 1.",
-                             test=not_orthonormal),),
+                             test=not_orthonormal, label=NOT_ORTHONORMAL),),
         hints=("The matrix that rotates nothing sends every basis vector to itself: its columns "
                "are e_x, e_y and e_z.",),
     ),
@@ -39,9 +39,11 @@ EXERCISES = [
         accept=_is_reflection, section="What about det R = -1?",
         diagnoses=(
             Diagnosis("rotation", "This matrix is orthonormal with det = +1: a rotation, not a "
-                      "reflection. Flip the sign of one column.", test=_det_plus),
+                      "reflection. Flip the sign of one column.", test=_det_plus,
+                      label="a rotation (det +1), not a reflection"),
             Diagnosis("not orthonormal", "This matrix is not orthonormal: R R^T is not the identity, "
-                      "so its det says nothing about reflections yet.", test=not_orthonormal),
+                      "so its det says nothing about reflections yet.", test=not_orthonormal,
+                      label=NOT_ORTHONORMAL),
         ),
         hints=("A mirror in the xy plane sends z to -z.",),
     ),

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from .base import Diagnosis, Exercise
+from .base import SINES_SWAPPED, Diagnosis, Exercise
 
 
 def _principal(axis):
@@ -23,13 +23,13 @@ def _exercise(a):
                       "The signs of the sines are swapped: this is the transpose, R^T = "
                       f"R_{a}(-θ), the rotation the other way (R_ba instead of R_ab). "
                       "Column j must be where basis vector j goes.",
-                      variant=lambda: _principal(a)().T,
+                      variant=lambda: _principal(a)().T, label=SINES_SWAPPED,
                       hint=f"Rotate e_{'xyz'[('xyz'.index(a) + 1) % 3]} by a small positive θ: "
                            "which way does it move? That image is its column."),
             *[Diagnosis("wrong axis",
                         f"This is the rotation about the {b} axis, not the {a} axis: the {a} axis "
                         f"must stay fixed, so column {'xyz'.index(a) + 1} is e_{a}.",
-                        variant=lambda b=b: _principal(b)(),
+                        variant=lambda b=b: _principal(b)(), label="rotation about the wrong axis",
                         hint=f"Which basis vector does a rotation about the {a} axis leave alone?")
               for b in "xyz" if b != a],
         ),

@@ -9,6 +9,10 @@ import orientlab as ol
 
 from .axis_angle import axis_angle_probes, draw_axis_angle
 from .base import (
+    AXIS_NOT_NORMALISED,
+    ENTRYWISE_PRODUCT,
+    Q_STAR_P_Q,
+    SCALAR_LAST,
     Diagnosis,
     Exercise,
     Probe,
@@ -99,22 +103,23 @@ EXERCISES = [
                            "(the sign of the cross-product term decides).",
                            variant=lambda p, q: ol.quat_multiply(q, p),
                            hint="The vector part is p0 q + q0 p + p × q: p comes first in the cross "
-                                "product."),
+                                "product.",
+                           label="product in the reversed order (q p for p q)"),
             Diagnosis("scalar-last",
                       "You read the quaternions scalar-last [x, y, z, w]; in this workbook they are "
                       "scalar-first [q0, q1, q2, q3] with q0 the real part.",
-                      variant=_quat_multiply_xyzw, hint="p[0] is the real part p0."),
+                      variant=_quat_multiply_xyzw, hint="p[0] is the real part p0.", label=SCALAR_LAST),
             Diagnosis("elementwise product",
                       "This is the elementwise product of the arrays; the Hamilton product mixes "
                       "components: (p0 q0 - p·q, p0 q + q0 p + p × q).",
                       variant=lambda p, q: p * q,
-                      hint="`*` on numpy arrays multiplies entry by entry."),
+                      hint="`*` on numpy arrays multiplies entry by entry.", label=ENTRYWISE_PRODUCT),
             Diagnosis("normalised product",
                       "Right for unit quaternions, but you normalised the result: the Hamilton "
                       "product of quaternions that are not of unit length is not of unit length "
                       "(|p q| = |p| |q|). Normalise where a rotation needs it, not in the product.",
                       test=_normalised_product, where=tagged("non-unit"),
-                      hint="Return the product as it is."),
+                      hint="Return the product as it is.", label="normalised the product"),
         ),
         hints=("Expand (p0 + p1 i + p2 j + p3 k)(q0 + q1 i + q2 j + q3 k) with ij = k, jk = i, "
                "ki = j and ji = -k, ...",),
@@ -130,11 +135,11 @@ EXERCISES = [
                       "You computed q* p q, which rotates the other way (by q*): the rotation of "
                       "x^b to x^a is p^a = q p^b q*.",
                       variant=lambda q, x: ol.quat_rotate(ol.quat_conjugate(q), x),
-                      hint="q first, then p, then q*."),
+                      hint="q first, then p, then q*.", label=Q_STAR_P_Q),
             Diagnosis("scalar-last",
                       "You read q scalar-last [x, y, z, w]; in this workbook q0 (the first entry) is "
                       "the scalar.", variant=lambda q, x: ol.quat_rotate(ol.quat_from_xyzw(q), x),
-                      hint="q[0] is the real part."),
+                      hint="q[0] is the real part.", label=SCALAR_LAST),
         ),
         hints=("Embed x as p = (0, x), compute q p q* with your quat_mult and return the vector part.",),
     ),
@@ -150,11 +155,11 @@ EXERCISES = [
                       "This is the transpose: the matrix of q* (the inverse rotation), which is what "
                       "q* p q gives. The rotation is p -> q p q*.",
                       variant=lambda: _sym().quat_to_matrix().T,
-                      hint="Compute q p q*, with q on the left."),
+                      hint="Compute q p q*, with q on the left.", label=Q_STAR_P_Q),
             Diagnosis("scalar-last",
                       "You used q3 as the scalar part (scalar-last). Here q = q0 + q1 i + q2 j + q3 k.",
                       variant=lambda: (lambda S: S.quat_to_matrix((S.q3, S.q0, S.q1, S.q2)))(_sym()),
-                      hint="q0 is the real part."),
+                      hint="q0 is the real part.", label=SCALAR_LAST),
         ),
         hints=("Multiply out q p q* with p = x i + y j + z k and read off the coefficients of x, y, z.",
                "orientlab.symbolic.quat_multiply does the Hamilton product of symbols."),
@@ -171,16 +176,17 @@ EXERCISES = [
                       "You used the full angle: a quaternion holds the half angle, "
                       "q0 = cos(φ / 2) and [q1, q2, q3] = sin(φ / 2) v.",
                       variant=lambda a, t: ol.quat_from_axis_angle(a, 2.0 * t),
-                      hint="φ / 2, not φ."),
+                      hint="φ / 2, not φ.", label="full angle where the quaternion has φ/2"),
             Diagnosis("unnormalised axis",
                       "Your quaternion is not a unit quaternion for an axis that is not of unit "
                       "length: normalise the axis first.", variant=_raw_axis_quat,
-                      hint="v = axis / np.linalg.norm(axis)"),
+                      hint="v = axis / np.linalg.norm(axis)", label=AXIS_NOT_NORMALISED),
             scalar_last_output("Your quaternion is scalar-last [x, y, z, w]; this workbook is "
                                "scalar-first [q0, q1, q2, q3]."),
             degrees_input(ol.quat_from_axis_angle),
             Diagnosis("unnormalised quaternion", "Your quaternion does not have norm 1.", test=_not_unit,
-                      hint="A rotation's quaternion has q0^2 + q1^2 + q2^2 + q3^2 = 1."),
+                      hint="A rotation's quaternion has q0^2 + q1^2 + q2^2 + q3^2 = 1.",
+                      label="quaternion not of unit length"),
         ),
         hints=("The axis-angle slide: q0 = cos(φ/2), [q1 q2 q3] = sin(φ/2) v.",),
         notes_if_negated=("Your quaternion is the negative of the usual one: q and -q are the same "

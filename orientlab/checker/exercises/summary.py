@@ -18,9 +18,10 @@ EXERCISES = [
         draw=lambda rng: (draw_rotation(rng),), section="Important properties",
         diagnoses=(
             Diagnosis("identity", "You returned R_ab itself; the inverse undoes it: R_ba R_ab = 1.",
-                      variant=lambda R: R, hint="R_ba R_ab = 1."),
+                      variant=lambda R: R, hint="R_ba R_ab = 1.", label="returned R itself, not its inverse"),
             Diagnosis("elementwise", "1 / R inverts every entry; the inverse of a rotation is its "
-                      "transpose.", variant=lambda R: 1 / R, hint="For a rotation, R^-1 = R^T."),
+                      "transpose.", variant=lambda R: 1 / R, hint="For a rotation, R^-1 = R^T.",
+                      label="1 / R entry by entry, not R^T"),
         ),
         hints=("For an orthonormal matrix R^-1 = R^T.",),
     ),
