@@ -1,24 +1,29 @@
 """`orientlab report`: what the class got wrong, counted from the gradebook.
 
-The main test grades a generated class of 30 with planted mistakes through the command line
-(real kernels, sandboxed where bubblewrap exists), runs `orientlab report`, and requires the
-planted counts, exactly, in the HTML and in the Markdown; the counts the test expects are
-computed from the plan, not written down.  The smaller tests pin the counting rules on a
-gradebook written directly.
+The main tests grade a generated class of 30 with planted mistakes through the command line
+(real kernels, sandboxed where bubblewrap exists), run `orientlab report`, and require the planted
+counts, exactly, in the HTML (read as tables), the Markdown and the LMS files: the per-student
+table and the office-hour lists match the plan student by student.  What the tests expect is
+computed from the plan and from the registry's labels, not written down.  The smaller tests pin
+the counting rules on gradebooks written directly.
 """
 
 from __future__ import annotations
 
+import csv
+import html
 import re
 import sqlite3
 import subprocess
+from html.parser import HTMLParser
 from pathlib import Path
 
 import nbformat
 import pytest
 
 from orientlab.checker import REGISTRY
-from orientlab.grading import gradebook, report
+from orientlab.checker.exercises.base import UNNAMED
+from orientlab.grading import cli, gradebook, report
 from orientlab.grading.sandbox import bwrap
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -117,65 +122,209 @@ def graded_class(tmp_path_factory):
     return tmp
 
 
+def label(exercise_id: str, key: str) -> str:
+    """The plain-words label of the (first) diagnosis ``key`` of an exercise."""
+    return next(d.label for d in REGISTRY[exercise_id].diagnoses if d.key == key)
+
+
+SINES = label("principal.rot_x", "transpose")
+assert SINES == label("principal.rot_y", "transpose")
+FIXED = label("euler.rpy_matrix", "reversed order")
+RPY_INVERSE = label("euler.rpy_matrix", "transpose")
+DEGREES = label("euler.rpy_from_matrix", "degrees")
+NO_LOCK = label("euler.rpy_from_matrix", "no lock branch")
+
+#: label -> exercise -> the students of the plan who make that mistake there
+PLANNED = {SINES: {"principal.rot_x": X_TRANSPOSED, "principal.rot_y": Y_TRANSPOSED},
+           FIXED: {"euler.rpy_matrix": RPY_REVERSED}, RPY_INVERSE: {"euler.rpy_matrix": RPY_TRANSPOSED},
+           DEGREES: {"euler.rpy_from_matrix": RPY_DEGREES},
+           NO_LOCK: {"euler.rpy_from_matrix": RPY_NO_LOCK}}
+GRADED_IDS = [e.id for e in REGISTRY.values() if e.notebook in ("02-principal-rotations", "04-euler-angles")]
+
+
+def planned_students(mistake: str) -> set[int]:
+    return set().union(*PLANNED[mistake].values())
+
+
+def planned_answer(i: int, exercise_id: str) -> tuple[str, str]:
+    """(status, what the per-student table says) for student i of the plan."""
+    wrong = {e: m for m, by_ex in PLANNED.items() for e, who in by_ex.items() if i in who}
+    if exercise_id.startswith("euler.") and i not in SUBMITS_04:
+        return "not submitted", "not submitted"
+    if (exercise_id == "principal.rot_z" and i in Z_NOT_ATTEMPTED) or \
+            (exercise_id == "euler.rpy_from_matrix" and i in RPY_NOT_ATTEMPTED):
+        return "not-attempted", "not attempted"
+    if exercise_id in wrong:
+        return "incorrect", wrong[exercise_id]
+    return "correct", "correct"
+
+
+def planned_total(i: int) -> float:
+    return sum(REGISTRY[e].points for e in GRADED_IDS if planned_answer(i, e)[0] == "correct")
+
+
+class Tables(HTMLParser):
+    """Every table of a page: the heading (h2 id, h3 text) it is under, its class, and its rows as
+    lists of (tag, attributes, text) cells."""
+
+    def __init__(self, page: str):
+        super().__init__()
+        self.tables, self._h2, self._h3, self._in_h3, self._cell = [], None, "", False, None
+        self.feed(page)
+
+    def handle_starttag(self, tag, attrs):
+        a = dict(attrs)
+        if tag == "h2":
+            self._h2, self._h3 = a.get("id"), ""
+        elif tag == "h3":
+            self._in_h3, self._h3 = True, ""
+        elif tag == "table":
+            self.tables.append({"h2": self._h2, "h3": self._h3, "class": a.get("class", ""), "rows": []})
+        elif tag == "tr" and self.tables:
+            self.tables[-1]["rows"].append([])
+        elif tag in ("td", "th") and self.tables:
+            self._cell = [tag, a, ""]
+
+    def handle_endtag(self, tag):
+        if tag == "h3":
+            self._in_h3 = False
+        elif tag in ("td", "th") and self._cell:
+            self._cell[2] = " ".join(self._cell[2].split())
+            self.tables[-1]["rows"][-1].append(tuple(self._cell))
+            self._cell = None
+
+    def handle_data(self, data):
+        if self._in_h3:
+            self._h3 += data
+        if self._cell:
+            self._cell[2] += data
+
+    def find(self, h2: str, cls: str = "", h3: str | None = None) -> list[list[tuple]]:
+        """The body rows of the one table under ``h2`` (and ``h3``) whose class has ``cls``."""
+        found = [t for t in self.tables if t["h2"] == h2 and cls in t["class"].split() + [""]
+                 and (h3 is None or t["h3"].strip() == h3)]
+        assert len(found) == 1, (h2, cls, h3, [(t["h2"], t["h3"], t["class"]) for t in self.tables])
+        return found[0]["rows"][1:]
+
+
+def _text(rows) -> list[list[str]]:
+    return [[c[2] for c in row] for row in rows]
+
+
 def _section(page: str, exercise_id: str) -> str:
     start = page.index(f"<h3 id='{exercise_id}'>")
-    end = page.find("<h3 id=", start + 1)
+    end = page.find("<h3", start + 1)
     return page[start:end if end > 0 else None]
 
 
-def _row(key: str, k: int, n: int) -> str:
-    return f"<th scope='row'>{key}</th><td class='n'>{k} ({_pct(k, n)})</td>"
+def _page(graded_class, folder="report") -> str:
+    return (graded_class / folder / "index.html").read_text()
 
 
-def test_the_class_habits_count_each_student_once(graded_class):
-    page = (graded_class / "report" / "index.html").read_text()
-    habits = page[page.index("id='habits'"):page.index("id='exercises'")]
-    transposers = X_TRANSPOSED | Y_TRANSPOSED | RPY_TRANSPOSED
-    assert _row("transpose", len(transposers), N) in habits
-    assert _row("reversed order", len(RPY_REVERSED), N) in habits
-    assert _row("degrees", len(RPY_DEGREES), N) in habits
-    assert _row("no lock branch", len(RPY_NO_LOCK), N) in habits
-    order = [m.group(1) for m in re.finditer(r"<tr><th scope='row'>([^<]+)</th>", habits)]
-    assert order == ["transpose", "degrees", "reversed order", "no lock branch"]     # most students first
+def test_the_class_habits_are_plain_words_and_count_each_student_once(graded_class):
+    rows = _text(Tables(_page(graded_class)).find("habits"))
+    expected = sorted(PLANNED, key=lambda m: (-len(planned_students(m)), m))   # most students first
+    assert [r[0] for r in rows] == expected
+    for mistake, students, where, _ in rows:
+        k = len(planned_students(mistake))
+        assert students == f"{k} ({_pct(k, N)})"
+        # the exercises in workbook order, each with its own number of students
+        assert where == ", ".join(f"{e} ({len(who)})" for e, who in PLANNED[mistake].items())
+    assert not {"transpose", "reversed order", "degrees", "no lock branch"} & {r[0] for r in rows}
 
 
-def test_each_exercise_shows_its_shares_mistakes_and_explanations(graded_class):
-    page = (graded_class / "report" / "index.html").read_text()
+def test_each_exercise_shows_its_shares_mistakes_and_what_students_were_told(graded_class):
+    page = _page(graded_class)
+    tables = Tables(page)
     x = _section(page, "principal.rot_x")
     assert f"correct {N - len(X_TRANSPOSED)} ({_pct(N - len(X_TRANSPOSED), N)})" in x
-    assert _row("transpose", len(X_TRANSPOSED), N) in x
+    assert "1 point " in x and "1 points" not in page
     assert "02-principal-rotations § R_x" in x
-    assert "transpose" in x and "sign" in x.lower()          # the checker's explanation is there
+    told = next(d.message for d in REGISTRY["principal.rot_x"].diagnoses if d.key == "transpose")
+    rows = _text(tables.find("exercises", h3="principal.rot_x: R_x, 1 point (02-principal-rotations § R_x)"))
+    k = len(X_TRANSPOSED)
+    assert rows == [[SINES, f"{k} ({_pct(k, N)})", f"{told} ({k} answers)"]]
     z = _section(page, "principal.rot_z")
     assert f"not attempted {len(Z_NOT_ATTEMPTED)} ({_pct(len(Z_NOT_ATTEMPTED), N)})" in z
     rpy = _section(page, "euler.rpy_from_matrix")
     not_submitted = N - len(SUBMITS_04)
     assert f"not attempted {not_submitted + len(RPY_NOT_ATTEMPTED)}" in rpy
-    assert _row("degrees", len(RPY_DEGREES), N) in rpy
-    assert _row("no lock branch", len(RPY_NO_LOCK), N) in rpy
-    assert f"0 points: {N - len(SUBMITS_04 - RPY_DEGREES - RPY_NO_LOCK - RPY_NOT_ATTEMPTED)}" in rpy
-    m = _section(page, "euler.rpy_matrix")
-    assert _row("reversed order", len(RPY_REVERSED), N) in m
-    assert _row("transpose", len(RPY_TRANSPOSED), N) in m
+    wrong = N - len(SUBMITS_04 - RPY_DEGREES - RPY_NO_LOCK - RPY_NOT_ATTEMPTED)
+    assert f"0 points: {wrong}, 2 points: {N - wrong}" in rpy
+    for h3, exercise_id in (("euler.rpy_from_matrix: rpy_from_R", "euler.rpy_from_matrix"),
+                            ("euler.rpy_matrix: R_rpy", "euler.rpy_matrix")):
+        heading = next(t["h3"].strip() for t in tables.tables if t["h3"].startswith(h3))
+        got = {r[0]: r[1] for r in _text(tables.find("exercises", h3=heading))}
+        assert got == {m: f"{len(by[exercise_id])} ({_pct(len(by[exercise_id]), N)})"
+                       for m, by in PLANNED.items() if exercise_id in by}
 
 
-def test_where_students_stopped_and_who_is_flagged(graded_class):
-    page = (graded_class / "report" / "index.html").read_text()
-    stopped = page[page.index("id='stopped'"):page.index("id='review'")]
-    assert f"stopped before principal.rot_z: {len(Z_NOT_ATTEMPTED)}" in stopped
-    assert f"attempted every exercise: {N - len(Z_NOT_ATTEMPTED)}" in stopped
-    assert f"not submitted: {N - len(SUBMITS_04)}" in stopped
-    assert f"stopped before euler.rpy_from_matrix: {len(RPY_NOT_ATTEMPTED)}" in stopped
-    review = page[page.index("id='review'"):]
-    assert name(FORGER) in review and "touches builtins" in review
-    assert sum(name(i) in review for i in range(N)) == 1
+def test_where_students_stopped_in_exercise_order_and_who_is_flagged(graded_class):
+    tables = Tables(_page(graded_class))
+    assert _text(tables.find("stopped", h3="02-principal-rotations")) == [
+        ["stopped before principal.rot_z", str(len(Z_NOT_ATTEMPTED))],
+        ["attempted every exercise", str(N - len(Z_NOT_ATTEMPTED))]]
+    assert _text(tables.find("stopped", h3="04-euler-angles")) == [
+        ["not submitted", str(N - len(SUBMITS_04))],
+        ["stopped before euler.rpy_from_matrix", str(len(RPY_NOT_ATTEMPTED))],
+        ["attempted every exercise", str(len(SUBMITS_04 - RPY_NOT_ATTEMPTED))]]
+    review = _text(tables.find("review"))
+    assert len(review) == 1 and review[0][:2] == [name(FORGER), "02-principal-rotations"]
+    assert "touches builtins" in review[0][2]
+
+
+def test_the_per_student_table_matches_the_plan(graded_class):
+    rows = Tables(_page(graded_class)).find("students", "students")
+    got = {row[0][2]: row[1:] for row in rows}
+    assert list(got) == [name(i) for i in range(N)]                 # sorted by name, every student
+    for i in range(N):
+        total, *cells = got[name(i)]
+        assert total[2] == f"{planned_total(i):g}", name(i)
+        for exercise_id, (_, attrs, text) in zip(GRADED_IDS, cells, strict=True):
+            status, words = planned_answer(i, exercise_id)
+            assert (attrs["class"], text[2:]) == (status, words), (name(i), exercise_id)
+
+
+def test_on_paper_each_student_is_a_line_of_what_was_not_correct(graded_class):
+    items = dict(re.findall(r"<li data-student='([^']+)'>(.*?)</li>", _page(graded_class)))
+    assert list(items) == [name(i) for i in range(N)]
+    maximum = sum(REGISTRY[e].points for e in GRADED_IDS)
+    for i in range(N):
+        text = html.unescape(re.sub(r"<[^>]+>", "", items[name(i)]))
+        missed = [(e, words) for e in GRADED_IDS
+                  for status, words in [planned_answer(i, e)] if status != "correct"]
+        assert text.startswith(f"{name(i)}, {planned_total(i):g} of {maximum:g} points: "), text
+        assert [e for e in GRADED_IDS if e in text] == [e for e, _ in missed], text
+        assert all(words in text for _, words in missed) and (missed or text.endswith("all correct"))
+
+
+def test_office_hour_invitations_list_exactly_the_students_of_each_mistake(graded_class):
+    rows = Tables(_page(graded_class)).find("invitations")
+    got = {row[0][2]: (row[1][2], row[2][2], set(row[3][2].split(", "))) for row in rows}
+    assert set(got) == set(PLANNED)
+    for mistake in PLANNED:
+        who = {name(i) for i in planned_students(mistake)}
+        assert got[mistake] == (", ".join(PLANNED[mistake]), str(len(who)), who)
+
+
+def test_the_lms_files_hold_the_planned_totals_and_nothing_else(graded_class):
+    maximum = sum(REGISTRY[e].points for e in GRADED_IDS)
+    canvas = list(csv.reader((graded_class / "report" / "lms-canvas.csv").open(newline="")))
+    assert canvas[0] == ["Student", "ID", "SIS User ID", "SIS Login ID", "Section",
+                         "orientlab 02-principal-rotations, 04-euler-angles"]
+    assert canvas[1] == ["Points Possible", "", "", "", "", f"{maximum:g}"]
+    assert canvas[2:] == [[name(i), "", "", name(i), "", f"{planned_total(i):g}"] for i in range(N)]
+    moodle = list(csv.reader((graded_class / "report" / "lms-moodle.csv").open(newline="")))
+    assert moodle == [["Student", canvas[0][-1]], *([name(i), f"{planned_total(i):g}"] for i in range(N))]
+    grades = {r["student"]: r["total"] for r in csv.DictReader((graded_class / "g.csv").open())}
+    assert grades == {r[0]: r[1] for r in moodle[1:]}                # the same totals as grades.csv
 
 
 def test_the_markdown_summary_has_the_counts_and_no_names(graded_class):
     md = (graded_class / "report" / "summary.md").read_text()
-    transposers = X_TRANSPOSED | Y_TRANSPOSED | RPY_TRANSPOSED
-    assert f"- **transpose**: {len(transposers)} of {N} students ({_pct(len(transposers), N)})" in md
-    assert f"- **degrees**: {len(RPY_DEGREES)} of {N} students" in md
+    k = len(planned_students(SINES))
+    assert f"- **{SINES}**: {k} of {N} students ({_pct(k, N)})" in md
+    assert f"- **{DEGREES}**: {len(RPY_DEGREES)} of {N} students" in md
     assert (f"| `principal.rot_x` | {N - len(X_TRANSPOSED)} ({_pct(N - len(X_TRANSPOSED), N)}) | "
             f"{len(X_TRANSPOSED)} ({_pct(len(X_TRANSPOSED), N)}) |") in md
     assert not any(name(i) in md for i in range(N))
@@ -189,15 +338,98 @@ def test_figures_are_files_and_inlined_with_alt_text_and_no_names(graded_class):
     images = re.findall(r"<img src='data:image/png;base64,[A-Za-z0-9+/=]+' alt='([^']+)'>", page)
     assert len(images) == 3 and all(len(alt) > 30 for alt in images)
     assert not re.search(r"(src|href)=['\"]?(https?:)?//", page)     # nothing fetched from outside
-    class_level = page[:page.index("id='review'")]
+    class_level = page[:page.index("id='students'")]
     assert not any(name(i) in class_level for i in range(N))
 
 
-def test_anonymous_report_names_nobody(graded_class):
-    page = (graded_class / "anon" / "index.html").read_text()
+def test_every_bar_has_its_number(graded_class):
+    """Each status segment's count is written in it or under its bar; each total and each mistake
+    bar has its count."""
+    import matplotlib
+
+    counts = report.read_counts(graded_class / "g.sqlite")
+    with matplotlib.rc_context(report.FIG_RC):
+        fig, _ = report.status_figure(counts)
+        ax = fig.axes[0]
+        for row, e in enumerate(e for e in counts.exercises.values() if e.total):
+            said = " ".join(t.get_text() for t in ax.texts if abs(t.get_position()[1] - row) < 0.5)
+            for status in report.STATUSES:
+                if e.status[status]:
+                    assert re.search(rf"(^|\s){e.status[status]}(\s|$)", said), (e.id, status, said)
+        fig, _ = report.totals_figure(counts)
+        from collections import Counter
+        shown = sorted(int(t.get_text()) for t in fig.axes[0].texts)
+        assert shown == sorted(Counter(counts.totals.values()).values())
+        fig, _ = report.mistakes_figure(counts)
+        shown = [t.get_text() for t in fig.axes[0].texts]
+        assert shown == [f"{len(planned_students(m))} ({_pct(len(planned_students(m)), N)})"
+                         for m in sorted(PLANNED, key=lambda m: (-len(planned_students(m)), m))]
+
+
+def test_anonymous_report_names_nobody_and_leaves_out_the_per_student_parts(graded_class):
+    page = _page(graded_class, "anon")
     assert not any(name(i) in page for i in range(N))
+    assert "id='students'" not in page and "id='invitations'" not in page
+    assert not list((graded_class / "anon").glob("lms-*.csv"))
     review = page[page.index("id='review'"):]
-    assert re.search(r"<td>student \d\d</td><td>02-principal-rotations</td><td>[^<]*touches builtins", review)
+    assert re.search(r"<th scope='row'>student \d\d</th><td data-label='notebook'>02-principal-rotations"
+                     r"</td><td data-label='why'>[^<]*touches builtins", review)
+
+
+# --- a second run, side by side ------------------------------------------------------------------
+
+SECTION_B = 10
+B_X_TRANSPOSED = {0, 1, 2, 3, 4}              # half of section B
+B_POINT_TRANSPOSED = {5}                      # an exercise the first run did not grade
+
+
+def _section_b(path: Path) -> None:
+    conn = gradebook.connect(path)
+    for i in range(SECTION_B):
+        x = _r("principal.rot_x", "incorrect", "transpose") if i in B_X_TRANSPOSED else \
+            _r("principal.rot_x", "correct", None, 1.0)
+        _record(conn, f"b{i}", "02-principal-rotations", [x])
+        point = _r("composition.point", "incorrect", "transpose") if i in B_POINT_TRANSPOSED else \
+            _r("composition.point", "correct", None, 1.0)
+        _record(conn, f"b{i}", "03-points-and-composition", [point])
+    conn.close()
+
+
+def test_compare_puts_two_runs_side_by_side_per_mistake(graded_class, tmp_path):
+    _section_b(tmp_path / "b.sqlite")
+    report.main(db=graded_class / "g.sqlite", out=tmp_path / "r", compare=tmp_path / "b.sqlite")
+    rows = {r[0]: r[1:] for r in _text(Tables((tmp_path / "r" / "index.html").read_text()).find("compare"))}
+    a_sines, b_sines = len(planned_students(SINES)), len(B_X_TRANSPOSED)
+    assert rows[SINES] == [f"{a_sines} ({_pct(a_sines, N)})", f"{b_sines} ({_pct(b_sines, SECTION_B)})",
+                           f"{100 * a_sines / N - 100 * b_sines / SECTION_B:+.0f}"]
+    point = label("composition.point", "transpose")
+    assert rows[point] == ["not graded", f"1 ({_pct(1, SECTION_B)})", ""]   # run A has no notebook 03
+    assert rows[DEGREES] == [f"{len(RPY_DEGREES)} ({_pct(len(RPY_DEGREES), N)})", "not graded", ""]
+    assert set(rows) == set(PLANNED) | {point}
+
+
+def test_compare_refuses_a_file_that_is_not_a_gradebook_and_leaves_it_alone(tmp_path):
+    _section_b(tmp_path / "a.sqlite")
+    (tmp_path / "grades.csv").write_text("student,total\nann,3\n")
+    with pytest.raises(report.ReportError, match=r"--compare .*grades\.csv is not a gradebook .*expected "
+                                                 r"the SQLite gradebook that `orientlab grade` writes"):
+        report.main(db=tmp_path / "a.sqlite", out=tmp_path / "r", compare=tmp_path / "grades.csv")
+    other = tmp_path / "other.sqlite"
+    sqlite3.connect(other).execute("CREATE TABLE notes (x TEXT)").connection.commit()
+    before = other.read_bytes()
+    with pytest.raises(report.ReportError, match="is not a gradebook \\(no table results, students, "
+                                                 "submissions\\)"):
+        report.main(db=tmp_path / "a.sqlite", out=tmp_path / "r", compare=other)
+    assert other.read_bytes() == before                              # nothing written into it
+    with pytest.raises(report.ReportError, match="--compare: no gradebook at"):
+        report.main(db=tmp_path / "a.sqlite", out=tmp_path / "r", compare=tmp_path / "none.sqlite")
+
+
+def test_report_flags_reach_report_main(monkeypatch, tmp_path):
+    seen = {}
+    monkeypatch.setattr(report, "main", lambda **kw: seen.update(kw) or [tmp_path / "index.html"])
+    assert cli.main(["report", "--compare", "b.sqlite", "--assignment", "Lab 2"]) == 0
+    assert seen["compare"] == "b.sqlite" and seen["assignment"] == "Lab 2"
 
 
 # --- the counting rules, on a gradebook written directly ----------------------------------------
@@ -208,8 +440,8 @@ def _record(conn, student, notebook, results, reason=""):
                      reason=reason, results=results)
 
 
-def _r(ex, status, diagnosis=None, score=0.0, max_score=2.0):
-    return {"exercise_id": ex, "score": score, "max_score": max_score, "status": status, "message": "m",
+def _r(ex, status, diagnosis=None, score=0.0, max_score=2.0, message="m"):
+    return {"exercise_id": ex, "score": score, "max_score": max_score, "status": status, "message": message,
             "diagnosis": diagnosis}
 
 
@@ -221,11 +453,72 @@ def test_two_mistakes_in_one_answer_count_for_both_and_other_keys_are_no_habit(t
     _record(conn, "c", "04-euler-angles", [_r("euler.rpy_from_matrix", "correct", None, 2.0)])
     counts = report.count(conn)
     ex = counts.exercises["euler.rpy_from_matrix"]
-    assert ex.mistakes == {"degrees": 1, "no lock branch": 1}
+    assert ex.mistakes == {DEGREES: 1, NO_LOCK: 1}
     assert ex.other == {"exception": 1}
-    assert [k for k, _, _ in counts.ranked_habits()] == ["degrees", "no lock branch"]
+    assert [k for k, _, _ in counts.ranked_habits()] == sorted([DEGREES, NO_LOCK])
     assert ex.status == {"incorrect": 2, "correct": 1}
     assert counts.totals == {"a": 0.0, "b": 0.0, "c": 2.0}
+    assert counts.answers["b"]["euler.rpy_from_matrix"].mistakes == (UNNAMED["exception"],)
+
+
+def _message(exercise_id, key, which=0):
+    return [d.message for d in REGISTRY[exercise_id].diagnoses if d.key == key][which]
+
+
+def test_each_explanation_students_were_shown_is_counted_under_its_own_mistake(tmp_path):
+    """composition.compose has three 'transpose' diagnoses: the result transposed, or one factor
+    (R_ab^T or R_bc^T). They are two mistakes, and the report shows the message each student read."""
+    conn = gradebook.connect(tmp_path / "g.sqlite")
+    ex = "composition.compose"
+    whole, first, second = (_message(ex, "transpose", k) for k in range(3))
+    for student, message in (("a", first), ("b", first), ("c", second), ("d", whole)):
+        _record(conn, student, "03-points-and-composition",
+                [_r(ex, "incorrect", "transpose", message=message)])
+    counts = report.count(conn)
+    factor, inverse = label(ex, "transpose"), [d.label for d in REGISTRY[ex].diagnoses
+                                               if d.key == "transpose"][1]
+    e = counts.exercises[ex]
+    assert factor != inverse
+    assert e.mistakes == {factor: 1, inverse: 3}
+    assert e.told[inverse] == {first: 2, second: 1} and e.told[factor] == {whole: 1}
+
+
+def test_one_key_in_different_exercises_is_different_mistakes_and_one_label_is_one_habit(tmp_path):
+    """'transpose' is R^T x in composition.point, the sign of the sin term in Rodrigues and q* p q
+    in the quaternion's matrix: three mistakes. q* p q in rotate_point (key 'conjugate') is the same
+    misconception as in the matrix: one habit, the student counted once."""
+    conn = gradebook.connect(tmp_path / "g.sqlite")
+    _record(conn, "a", "03-points-and-composition", [_r("composition.point", "incorrect", "transpose")])
+    _record(conn, "a", "05-axis-angle", [_r("axis_angle.rodrigues", "incorrect", "transpose")])
+    _record(conn, "a", "06-unit-quaternions", [_r("quaternion.to_matrix", "incorrect", "transpose"),
+                                                _r("quaternion.rotate", "incorrect", "conjugate")])
+    habits = {k: (len(who), list(by_ex)) for k, who, by_ex in report.count(conn).ranked_habits()}
+    q_star = label("quaternion.to_matrix", "transpose")
+    assert q_star == label("quaternion.rotate", "conjugate")
+    assert habits == {label("composition.point", "transpose"): (1, ["composition.point"]),
+                      label("axis_angle.rodrigues", "transpose"): (1, ["axis_angle.rodrigues"]),
+                      q_star: (1, ["quaternion.rotate", "quaternion.to_matrix"])}
+
+
+def test_tables_list_exercises_in_workbook_order_not_by_count(tmp_path):
+    conn = gradebook.connect(tmp_path / "g.sqlite")
+    for i in range(4):
+        x = _r("principal.rot_x", "incorrect", "transpose") if i == 0 else _r("principal.rot_x", "correct")
+        _record(conn, f"s{i}", "02-principal-rotations", [x, _r("principal.rot_y", "incorrect", "transpose")])
+    conn.close()
+    report.main(db=tmp_path / "g.sqlite", out=tmp_path / "r")
+    rows = _text(Tables((tmp_path / "r" / "index.html").read_text()).find("habits"))
+    assert rows[0][2] == "principal.rot_x (1), principal.rot_y (4)"
+
+
+def test_every_diagnosis_has_a_plain_words_label():
+    """A label is words a student would use, never the internal key (no 'V for V^T', 'nan at
+    identity', 'gram-schmidt' headings); what the checker names without a diagnosis has one too."""
+    for ex in REGISTRY.values():
+        for d in ex.diagnoses:
+            assert d.label and d.label != d.key and " " in d.label, (ex.id, d.key)
+            assert d.label.lower() not in {"v for v^t", "nan at identity", "gram-schmidt", "transpose"}
+    assert all(" " in words for words in UNNAMED.values())
 
 
 def test_a_gradebook_from_before_the_diagnosis_column_is_upgraded(tmp_path):
@@ -236,7 +529,7 @@ def test_a_gradebook_from_before_the_diagnosis_column_is_upgraded(tmp_path):
     assert "diagnosis" not in {r[1] for r in sqlite3.connect(db).execute("PRAGMA table_info(results)")}
     conn = gradebook.connect(db)
     _record(conn, "a", "02-principal-rotations", [_r("principal.rot_x", "incorrect", "transpose")])
-    assert report.count(conn).exercises["principal.rot_x"].mistakes == {"transpose": 1}
+    assert report.count(conn).exercises["principal.rot_x"].mistakes == {SINES: 1}
 
 
 def test_report_refuses_an_empty_gradebook_and_a_file_that_is_not_one(tmp_path):
@@ -244,33 +537,35 @@ def test_report_refuses_an_empty_gradebook_and_a_file_that_is_not_one(tmp_path):
     with pytest.raises(report.ReportError, match="no students yet"):
         report.main(db=tmp_path / "empty.sqlite", out=tmp_path / "r")
     (tmp_path / "junk.sqlite").write_text("not a database")
-    with pytest.raises(report.ReportError, match="cannot read the gradebook"):
+    with pytest.raises(report.ReportError, match="junk.sqlite is not a gradebook"):
         report.main(db=tmp_path / "junk.sqlite", out=tmp_path / "r")
 
 
-def test_hostile_student_names_are_escaped_in_the_page(tmp_path):
+def test_hostile_student_names_are_escaped_in_the_page_and_the_lms_files(tmp_path):
     conn = gradebook.connect(tmp_path / "g.sqlite")
     evil = "<script>alert(1)</script>\u202e=cmd"
     _record(conn, evil, "02-principal-rotations", [_r("principal.rot_x", "correct", None, 1.0, 1.0)],
             reason="review: cell 1 touches builtins")
+    _record(conn, "=HYPERLINK(1)", "02-principal-rotations", [_r("principal.rot_x", "correct", None, 1.0)])
     conn.close()
     report.main(db=tmp_path / "g.sqlite", out=tmp_path / "r")
     page = (tmp_path / "r" / "index.html").read_text()
-    assert "<script>" not in page and "\u202e" not in page
+    assert "<script>alert" not in page and "\u202e" not in page
     assert "&lt;script&gt;alert(1)&lt;/script&gt;" in page
+    for lms in ("lms-canvas.csv", "lms-moodle.csv"):
+        cells = [c for row in csv.reader((tmp_path / "r" / lms).open()) for c in row]
+        assert "'=HYPERLINK(1)" in cells and not any(c.startswith("=") for c in cells)
 
 
 def test_the_report_and_the_csv_cover_only_the_notebooks_graded(graded_class):
     """Graded with --notebooks 02,04: only those notebooks' exercises, their own maximum."""
-    import csv
-
     graded = {"02-principal-rotations", "04-euler-angles"}
     ids = [e.id for e in REGISTRY.values() if e.notebook in graded]
     rows = list(csv.DictReader((graded_class / "g.csv").open()))
     assert list(rows[0])[1:-4] == ids
     assert {r["max"] for r in rows} == {f"{sum(REGISTRY[i].points for i in ids):g}"}
-    page = (graded_class / "report" / "index.html").read_text()
-    stopped = page[page.index("id='stopped'"):page.index("id='review'")]
+    page = _page(graded_class)
+    stopped = page[page.index("id='stopped'"):page.index("id='students'")]
     others = {e.notebook for e in REGISTRY.values()} - graded
     assert not [nb for nb in others if nb in stopped]
     assert not [e.id for e in REGISTRY.values() if e.notebook in others and f"<h3 id='{e.id}'>" in page]
@@ -300,3 +595,8 @@ def test_anonymous_report_without_the_secret_says_what_it_needs(tmp_path):
     conn.close()
     with pytest.raises(report.ReportError, match="--anonymous needs the course secret"):
         report.main(db=db, out=tmp_path / "r", anonymous=True, secret=tmp_path / "nope")
+
+
+def test_plural_says_1_point_and_2_points():
+    assert [report.plural(k, "point") for k in (0, 1, 2, 0.5)] == ["0 points", "1 point", "2 points",
+                                                                    "0.5 points"]

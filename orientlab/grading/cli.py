@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+from pathlib import Path
 
 from . import grade, gradescope, release, report
 from .options import DEFAULTS, GradingError
@@ -36,12 +37,17 @@ cleared. Fails, naming the notebook and cell, if any text of a solution would su
 
 REPORT_HELP = """\
 What the class got wrong, from the gradebook: a self-contained HTML page (index.html, no external
-request), its figures as PNG and a Markdown summary for an announcement (summary.md). Per exercise:
-the score distribution, the share correct / incorrect / invalid / not attempted, and the mistakes
-the checker named, most frequent first, with its explanation and the notebook section that teaches
-it. Across the class: the mistakes ranked by how many students made them in any exercise. Per
-notebook: where students stopped. And the submissions flagged for review. Class-level figures and
-summary.md never name a student; --anonymous replaces names everywhere.
+request; it reads on a phone and in print), its figures as PNG, a Markdown summary for an
+announcement (summary.md) and the grades for an LMS (lms-canvas.csv, lms-moodle.csv: one column,
+the assignment's points). Per exercise: the score distribution, the share correct / incorrect /
+invalid / not attempted, and the mistakes the checker named, most frequent first, each with every
+explanation students were shown and the notebook section that teaches it. Across the class: the
+mistakes ranked by how many students made them in any exercise; with --compare, side by side with
+another gradebook (another section or assignment). Per notebook: where students stopped. Per
+student: a sortable table of every exercise, and per mistake the students to invite to office
+hours. And the submissions flagged for review. Class-level figures and summary.md never name a
+student; --anonymous replaces names everywhere and leaves out the per-student parts and the LMS
+files.
 """
 
 GRADESCOPE_HELP = """\
@@ -117,6 +123,12 @@ def build_parser() -> argparse.ArgumentParser:
                    "from the roster)")
     p.add_argument("--secret", default=d["secret"], metavar="FILE",
                    help=f"the course secret that keys the pseudonyms (default: {d['secret']})")
+    p.add_argument("--compare", default=None, metavar="DB2",
+                   help="another gradebook (another section, another assignment): its mistakes side "
+                        "by side with this one's")
+    p.add_argument("--assignment", default=None, metavar="NAME",
+                   help="the grade column's name in the LMS files (default: 'orientlab' and the "
+                        "notebooks graded); use the LMS assignment's exact name to fill it")
 
     z = sub.add_parser("gradescope", help="build the Gradescope autograder zip",
                        description=GRADESCOPE_HELP, formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -140,10 +152,13 @@ def main(argv=None) -> int:
             written = release.main(source=args.source, out=args.out)
             print(f"released {len(written)} notebooks into {args.out}")
         elif args.command == "report":
+            # report.main's own defaults stand for what was not given
+            given = {k: v for k, v in (("compare", args.compare), ("assignment", args.assignment))
+                     if v is not None}
             written = report.main(db=args.db, out=args.out, anonymous=args.anonymous,
-                                  secret=args.secret)
-            print(f"report: {written[-2]} (open it in a browser), {written[-1]}, "
-                  f"{len(written) - 2} figures")
+                                  secret=args.secret, **given)
+            print(f"report: {written[0]} (open it in a browser); also "
+                  + ", ".join(Path(w).name for w in written[1:]))
         elif args.command == "gradescope":
             out = gradescope.build(out=args.out, secret=args.secret, notebooks=args.notebooks,
                                    cell_timeout=args.cell_timeout, timeout=args.timeout,
