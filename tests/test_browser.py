@@ -406,15 +406,15 @@ def test_the_sliders_redraw_and_a_saved_notebook_keeps_its_picture(browser, prac
     assert "application/vnd.jupyter.widget-state+json" in saved.metadata.get("widgets", {})
 
 
-def test_the_class_report_opens_offline_without_errors(browser, tmp_path):
-    """`orientlab report` on a gradebook of 30: the page loads with no request leaving the file,
-    no JavaScript error, every figure drawn and described."""
+def _class_report(tmp_path) -> tuple[Path, dict]:
+    """A gradebook of 30 over every notebook, its report; returns the page and each total."""
     from orientlab.checker.exercises import REGISTRY
     from orientlab.grading import gradebook, report
 
     conn = gradebook.connect(tmp_path / "g.sqlite")
     mistakes = {"principal.rot_x": "transpose", "euler.rpy_from_matrix": "degrees+no lock branch",
                 "composition.compose": "reversed order", "quaternion.multiply": "scalar-last"}
+    totals = {}
     for i in range(30):
         for nb in sorted({e.notebook for e in REGISTRY.values()}):
             results = []
@@ -427,21 +427,65 @@ def test_the_class_report_opens_offline_without_errors(browser, tmp_path):
             gradebook.record(conn, student=f"s{i:02d}", notebook=nb, path=None, sha256=str(i),
                              status="graded", reason="review: cell 3 touches builtins" if i == 5 else "",
                              results=results)
+            totals[f"s{i:02d}"] = totals.get(f"s{i:02d}", 0) + sum(r["score"] for r in results)
     conn.close()
     report.main(db=tmp_path / "g.sqlite", out=tmp_path / "report")
-    page = browser.new_page(viewport={"width": 1100, "height": 900})
-    errors, requests = [], []
-    page.on("pageerror", lambda exc: errors.append(str(exc)))
-    page.on("console", lambda m: errors.append(m.text) if m.type == "error" else None)
-    page.on("request", lambda r: requests.append(r.url))
-    try:
-        page.goto((tmp_path / "report" / "index.html").as_uri())
-        page.wait_for_load_state("load")
-        images = page.evaluate("() => [...document.images].map(i => [i.naturalWidth, i.alt])")
-        assert len(images) == 3 and all(w > 100 and len(alt) > 30 for w, alt in images), images
-        assert "transpose" in page.locator("#habits").evaluate("e => e.parentElement.innerText")
-        page.screenshot(path=str(SHOTS / "report.png"), full_page=True)
-    finally:
-        page.close()
-    assert not errors, errors
-    assert [u for u in requests if not u.startswith(("file:", "data:"))] == []
+    return tmp_path / "report" / "index.html", totals
+
+
+def _look_at_report(page, width: int) -> None:
+    """What every viewport must show: no sideways scroll of the page (wide tables scroll in their
+    own box), figures drawn, described and not shrunk below the text column, names in the table."""
+    sideways = page.evaluate("() => document.documentElement.scrollWidth - window.innerWidth")
+    assert sideways <= 0, f"the page scrolls {sideways} px sideways at {width} px"
+    images = page.evaluate("() => [...document.images].map(i => [i.naturalWidth, i.alt, "
+                           "i.getBoundingClientRect().width])")
+    column = page.evaluate("() => document.querySelector('h1').getBoundingClientRect().width")
+    assert len(images) == 3 and all(w > 100 and len(alt) > 30 for w, alt, _ in images), images
+    assert all(shown >= min(column, 440) - 1 for _, _, shown in images), (width, column, images)
+    from orientlab.checker.exercises import REGISTRY
+
+    sines = next(d.label for d in REGISTRY["principal.rot_x"].diagnoses if d.key == "transpose")
+    assert sines in page.locator("#habits").evaluate("e => e.parentElement.innerText")
+
+
+def test_the_class_report_reads_on_a_phone_and_a_desktop_offline(browser, tmp_path):
+    """`orientlab report` on a gradebook of 30 over the whole workbook, at 390 px (a phone) and
+    1280 px: no request leaves the file, no JavaScript error, no horizontal page scroll (the
+    15-exercise student table scrolls inside its own box), every figure drawn and described at
+    the text column's width; the student table sorts by a heading click; printed, nothing is wider
+    than an A4 page (the student table becomes a list).  Screenshots of both viewports."""
+    index, totals = _class_report(tmp_path)
+    for width, shot in ((390, "report-390.png"), (1280, "report.png")):
+        page = browser.new_page(viewport={"width": width, "height": 900})
+        errors, requests = [], []
+        page.on("pageerror", lambda exc, errors=errors: errors.append(str(exc)))
+        page.on("console", lambda m, errors=errors: errors.append(m.text) if m.type == "error" else None)
+        page.on("request", lambda r, requests=requests: requests.append(r.url))
+        try:
+            page.goto(index.as_uri())
+            page.wait_for_load_state("load")
+            _look_at_report(page, width)
+            box = page.locator(".student-table")
+            assert box.evaluate("e => e.scrollWidth > e.clientWidth"), "the student table is not in its box"
+            if width == 1280:
+                heading = page.locator("table.students thead button", has_text="total")
+                heading.click()
+                first = page.locator("table.students tbody tr").first.locator("th").inner_text()
+                assert totals[first] == min(totals.values()), (first, totals[first])
+                heading.click()
+                first = page.locator("table.students tbody tr").first.locator("th").inner_text()
+                assert totals[first] == max(totals.values()), (first, totals[first])
+                heading.click()            # back to lowest first: the screenshot shows who needs help
+            page.screenshot(path=str(SHOTS / shot), full_page=True)
+            if width == 1280:              # on paper (A4 at 96 dpi): nothing wider than the page
+                page.set_viewport_size({"width": 794, "height": 1123})
+                page.emulate_media(media="print")
+                sideways = page.evaluate("() => document.documentElement.scrollWidth - window.innerWidth")
+                assert sideways <= 0, f"the printed page is {sideways} px too wide"
+                assert page.locator("table.students").is_hidden()
+                assert page.locator("ul.by-student li").count() == len(totals)
+        finally:
+            page.close()
+        assert not errors, errors
+        assert [u for u in requests if not u.startswith(("file:", "data:"))] == []
