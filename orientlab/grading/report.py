@@ -57,9 +57,9 @@ STATUS_WORDS = {"correct": "correct", "incorrect": "incorrect", "invalid": "inva
 STATUS_STYLE = {"correct": ("#009E73", ""), "incorrect": ("#D55E00", "//"),
                 "invalid": ("#E69F00", "xx"), "not-attempted": ("#BBBBBB", "..")}
 #: How a cell of the per-student table starts, so status reads without colour.
-STATUS_MARK = {"correct": "✔", "incorrect": "✘", "invalid": "?", "not-attempted": "○",
-               "not submitted": "–"}
 NOT_SUBMITTED = "not submitted"
+STATUS_MARK = {"correct": "✔", "incorrect": "✘", "invalid": "?", "not-attempted": "○",
+               NOT_SUBMITTED: "–"}
 
 
 class ReportError(RuntimeError):
