@@ -424,7 +424,8 @@ table.stack thead{position:absolute;width:1px;height:1px;overflow:hidden;clip:re
 table.stack,table.stack tbody,table.stack tr,table.stack th,table.stack td{display:block;width:auto}
 table.stack tr{border:1px solid #999;margin:0 0 .6rem;padding:.35rem .6rem}
 table.stack th,table.stack td{border:0;padding:.1rem 0;text-align:left}
-table.stack td[data-label]::before{content:attr(data-label) ": ";font-weight:bold;color:#555}}
+table.stack td[data-label]::before{content:attr(data-label) ": ";font-weight:bold;color:#555}
+table.stack td.n{white-space:normal}}
 .print-only{display:none}ul.by-student{padding-left:1rem;font-size:9pt}
 @media print{body{max-width:none;padding:0;font-size:10pt}nav{display:none}.scroll{overflow:visible}
 .student-table,.screen-only{display:none}.print-only{display:block}
@@ -631,9 +632,10 @@ def _compare_section(a: ClassCounts, b: ClassCounts, names: tuple[str, str]) -> 
     for label, ka, kb in compare_rows(a, b):
         diff = "" if ka is None or kb is None else f"{100 * ka / na - 100 * kb / nb:+.0f}"
         rows.append([_e(label), _cell(_share(ka, na), "n"), _cell(_share(kb, nb), "n"), _cell(diff, "n")])
-    covered = "".join(f"<li><b>{_e(name)}</b>: {plural(len(c.students), 'student')}, "
-                      f"{_e(', '.join(c.notebooks))}</li>" for name, c in zip(names, (a, b), strict=True))
-    head = ["mistake", f"{names[0]} (of {na})", f"{names[1]} (of {nb})", "difference (% points)"]
+    covered = "".join(f"<li><b>{run}</b>: {_e(name)}, {plural(len(c.students), 'student')}, "
+                      f"{_e(', '.join(c.notebooks))}</li>"
+                      for run, name, c in zip("AB", names, (a, b), strict=True))
+    head = ["mistake", f"A: students (of {na})", f"B: students (of {nb})", "A − B (% points)"]
     return ("<section><h2 id='compare'>Side by side with another run</h2><ul>" + covered + "</ul>"
             "<p>Students who made each mistake in any exercise, and their share of each run's class; "
             "the difference is in percentage points. \u201cnot graded\u201d: that run graded no "
