@@ -89,9 +89,10 @@ used = os.times().children_user + os.times().children_system
 blocked = used < 1.4 * (time.time() - start)
 '''
 
+#: 40 MB of widget state (under the grader's output budget) and a malformed comm_open
 COMMS = '''
 from comm import create_comm
-for _ in range(150):
+for _ in range(40):
     create_comm(target_name="jupyter.widget", data={"state": {"blob": "x" * 2**20}})
 create_comm(target_name="jupyter.widget", data=5)
 blocked = True
@@ -299,7 +300,7 @@ path = {str(tmp / "nb.ipynb")!r}
 nbformat.write(insert_after_check(source({NB!r}), "R_x", {student_code!r}), path)
 data = open(path, "rb").read()
 rec = grade.grade_notebook("s", {NB!r}, path, "x", RunOptions(60, 120, 2048, True, b"k" * 32), data)
-assert rec["status"] == "graded", rec["reason"]
+assert rec["status"] in ("graded", "partial"), rec["reason"]   # a flood is stopped: partial
 print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)
 '''
     out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=300)
@@ -308,11 +309,34 @@ print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)
 
 
 def test_the_graders_memory_stays_bounded_whatever_a_kernel_sends(tmp_path):
-    """150 MB of widget state sent by a kernel: the grader's peak memory grows by less than 50 MB
-    (nbclient would keep all of it)."""
+    """150 MB of widget state sent by a kernel (stopped at the 64 MB output budget): the grader's
+    peak memory grows by less than 50 MB (nbclient would keep all of it)."""
     quiet = _maxrss("pass", tmp_path)
-    flood = _maxrss(COMMS.replace("blocked = True", ""), tmp_path)
+    flood = _maxrss(COMMS.replace("range(40)", "range(150)").replace("blocked = True", ""), tmp_path)
     assert flood - quiet < 50_000, (quiet, flood)
+
+
+def test_a_kernel_that_floods_the_grader_is_stopped_and_costs_only_its_cell(monkeypatch, tmp_path):
+    """A cell that writes to stdout without end (or sends comm messages: the same budget): past
+    the output budget its kernel is stopped, long before the cell's time limit; the answers before
+    it count and those after say where the run stopped and why, as after a timeout."""
+    from orientlab.grading import kernel
+    from orientlab.grading.options import RunOptions
+
+    monkeypatch.setattr(kernel, "OUTPUT_BUDGET", 8 * 2**20)
+    flood = "import sys\nwhile True:\n    sys.stdout.write('x' * 2**20)\n    sys.stdout.flush()"
+    path = tmp_path / f"{NB}.ipynb"
+    nbformat.write(insert_after_check(source(NB), "R_x", flood), path)
+    data = path.read_bytes()
+    options = RunOptions(LOOP_TIMEOUT, 120, 2048, bwrap() is not None, b"k" * 32)
+    rec = grade.grade_notebook("s", NB, str(path), "x", options, data)
+    stopped = r"more than 8 MB of output in cell \d+: the kernel was stopped"
+    assert re.search(stopped, rec["reason"]), rec["reason"]
+    assert "timeout" not in rec["reason"]                 # stopped by the budget, not the clock
+    by = {r["exercise_id"]: r for r in rec["results"]}
+    assert by["principal.rot_x"]["status"] == "correct"
+    for later in ("principal.rot_y", "principal.rot_z"):
+        assert by[later]["status"] == "invalid" and "MB of output" in by[later]["message"], by[later]
 
 
 def _work(student, *rest):

@@ -81,3 +81,51 @@ def test_sigchld_ignored_by_an_earlier_cell_does_not_break_later_checks():
         assert signal.getsignal(signal.SIGCHLD) == signal.SIG_IGN      # restored as it was
     finally:
         signal.signal(signal.SIGCHLD, previous)
+
+
+def _uses_cpu(seconds: float):
+    """A reading that needs ``seconds`` of CPU time, then yields "finished"."""
+    def gen():
+        start = time.process_time()
+        while time.process_time() - start < seconds:
+            pass
+        yield "finished"
+    return gen
+
+
+def _sleeps(seconds: float):
+    def gen():
+        time.sleep(seconds)
+        yield "finished"
+    return gen
+
+
+@pytest.mark.skipif(not os.path.exists("/proc/self/schedstat") or not hasattr(os, "sched_setaffinity"),
+                    reason="needs Linux's /proc/<pid>/schedstat and CPU affinity")
+def test_a_reading_slowed_only_by_a_busy_machine_finishes_and_a_sleeping_one_does_not():
+    """Three busy processes share one CPU with the reading: 0.2 s of its own work takes about
+    0.8 s of wall-clock, past its 0.5 s limit, and it still finishes (the time it waited for the
+    CPU is not its own); an answer that sleeps is stopped at its limit all the same."""
+    from orientlab.checker.probes import run_isolated
+
+    saved = os.sched_getaffinity(0)
+    os.sched_setaffinity(0, {min(saved)})
+    hogs = []
+    try:
+        for _ in range(3):
+            pid = os.fork()
+            if pid == 0:                                    # pragma: no cover - a hog
+                end = time.monotonic() + 20
+                while time.monotonic() < end:
+                    pass
+                os._exit(0)
+            hogs.append(pid)
+        start = time.monotonic()
+        assert run_isolated(_uses_cpu(0.2), 0.5) == (["finished"], "done")
+        assert time.monotonic() - start > 0.5, "the machine was not busy: this test shows nothing"
+        assert run_isolated(_sleeps(5), 0.5) == ([], "timeout")
+    finally:
+        for pid in hogs:
+            os.kill(pid, signal.SIGKILL)
+            os.waitpid(pid, 0)
+        os.sched_setaffinity(0, saved)

@@ -153,7 +153,8 @@ def run_isolated(gen, seconds: float) -> tuple[list, str]:
     """Run the generator function ``gen`` in a forked child; collect what it yields in time.
 
     Returns ``(values, end)``: the JSON-able values yielded before the end, and ``end`` one of
-    ``"done"``, ``"timeout"`` (killed at the deadline) or ``"died"`` (the child ended without
+    ``"done"``, ``"timeout"`` (killed at the deadline: ``seconds`` of the child's own time, the
+    time it waited for a CPU not counted, :func:`run_delay`) or ``"died"`` (the child ended without
     finishing: ``os._exit``, a signal, memory).  Without ``fork`` (or when no process can be
     forked) the generator runs here, under a signal timer.
     """
@@ -171,6 +172,23 @@ def run_isolated(gen, seconds: float) -> tuple[list, str]:
             signal.signal(sig, handler)
 
 
+#: At most this many times ``seconds`` is added to a reading's deadline for the time its child
+#: waited for a CPU (an answer that forks hogs to slow itself gains no more than that).
+MAX_WAIT_FACTOR = 3.0
+
+
+def run_delay(pid: int) -> float:
+    """Seconds the process ``pid`` has spent runnable but waiting for a CPU (Linux's
+    ``/proc/<pid>/schedstat``, its second field, in ns); 0.0 where that is not known.  A reading
+    gets its time limit of *its own* time: wall-clock minus this wait, so a machine busy grading
+    other notebooks does not turn a correct answer into "did not finish"."""
+    try:
+        with open(f"/proc/{pid}/schedstat", "rb") as f:
+            return int(f.read().split()[1]) / 1e9
+    except (OSError, ValueError, IndexError):
+        return 0.0
+
+
 def _fork_and_collect(gen, seconds):
     read_fd, write_fd = os.pipe()
     try:
@@ -184,10 +202,11 @@ def _fork_and_collect(gen, seconds):
         _child(gen, write_fd)
     os.close(write_fd)
     deadline = time.monotonic() + seconds
+    most = MAX_WAIT_FACTOR * seconds
     chunks, end, status = [], None, None
     try:
         while True:
-            left = deadline - time.monotonic()
+            left = deadline + min(run_delay(pid), most) - time.monotonic()
             if left <= 0:
                 end = "timeout"
                 break

@@ -54,6 +54,13 @@ MAX_FILE_BYTES = 512 * 1024 * 1024
 MAX_PAYLOAD = 8_000_000
 #: Output kept from the extraction cell; student cells keep none.
 _MAX_KEPT_OUTPUT = MAX_PAYLOAD + 1_000_000
+#: Bytes of output, display and widget (comm) messages one kernel may send the grader: past it the
+#: kernel is stopped in that cell (a flood costs the grader at most this much decoding).
+OUTPUT_BUDGET = 64 * 1024 * 1024
+
+
+class OutputBudgetExceeded(RuntimeError):
+    """A kernel sent more than :data:`OUTPUT_BUDGET` bytes of messages."""
 
 # Code run inside the kernel, loaded afresh by each extraction cell into a namespace of its own
 # (never bound in the student's globals, so nothing waiting for it can replace it): the coerce,
@@ -289,13 +296,29 @@ class _QuietClient(NotebookClient):
     record_timing = False
     _kept = 0
 
+    _received = 0
+
+    def _count(self, msg) -> None:
+        """Add a message's size to what this kernel sent; OutputBudgetExceeded past the budget."""
+        content = msg.get("content") or {}
+        buffers = sum(len(b) for b in msg.get("buffers") or [])
+        self._received += buffers + len(json.dumps(content, default=repr))
+        if self._received > OUTPUT_BUDGET:
+            raise OutputBudgetExceeded(f"more than {OUTPUT_BUDGET // 2**20} MB of output")
+
     def handle_comm_msg(self, outs, msg, cell_index):
+        self._count(msg)
         return None
+
+    async def _async_poll_kernel_alive(self) -> None:
+        if self.kc is not None:           # gone once a flooding kernel's cell was stopped
+            await super()._async_poll_kernel_alive()
 
     def _update_display_id(self, display_id, msg):
         return None
 
     def output(self, outs, msg, display_id, cell_index):
+        self._count(msg)
         if not self.keep_output:
             content = msg.get("content", {})
             if msg.get("header", {}).get("msg_type") == "error":
@@ -517,6 +540,9 @@ def _run_session(client, nb, cells, pending, out, launch, cell_timeout, deadline
                 except DeadKernelError:
                     out.failed_cell, out.reason = index, f"kernel died in cell {index}"
                     return out
+                except OutputBudgetExceeded as exc:
+                    out.failed_cell, out.reason = index, f"{exc} in cell {index}: the kernel was stopped"
+                    return out
                 except Exception as exc:  # noqa: BLE001 - a malformed message costs only this run
                     out.failed_cell = index
                     out.reason = (f"the kernel sent a message the grader could not read in cell {index} "
@@ -549,13 +575,14 @@ def _run_session(client, nb, cells, pending, out, launch, cell_timeout, deadline
 
 
 def _execute_extra(client, nb, cell, seconds) -> bool:
-    """Execute a grader cell after the notebook's cells; False if it hung or the kernel died."""
+    """Execute a grader cell after the notebook's cells; False if it hung, the kernel died or
+    flooded the grader."""
     nb.cells.append(cell)
     client.timeout = max(5, int(seconds))
     try:
         client.execute_cell(cell, len(nb.cells) - 1)
         return True
-    except (CellTimeoutError, DeadKernelError):
+    except (CellTimeoutError, DeadKernelError, OutputBudgetExceeded):
         return False
     finally:
         nb.cells.pop()
