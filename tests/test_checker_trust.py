@@ -11,7 +11,7 @@ import sympy as sp
 
 import orientlab as ol
 from orientlab import symbolic as S
-from orientlab.checker import REGISTRY, reset_attempts
+from orientlab.checker import REGISTRY, probes, reset_attempts
 from orientlab.checker.core import judge
 from orientlab.checker.probes import read_answer
 from orientlab.checker.symbolic_judge import SAMPLE_POINTS, sample_points
@@ -19,6 +19,10 @@ from orientlab.checker.symbolic_judge import SAMPLE_POINTS, sample_points
 th = sp.Symbol("theta")
 t1, t2, t3 = sp.symbols("theta1 theta2 theta3")
 q0, q1, q2, q3 = sp.symbols("q0 q1 q2 q3")
+
+#: How far a busy machine may stretch a reading's wall-clock time: its limit counts only its own
+#: time, and at most MAX_WAIT_FACTOR times the limit of waiting for a CPU is added.
+STRETCH = 1 + probes.MAX_WAIT_FACTOR
 
 
 @pytest.fixture(autouse=True)
@@ -246,7 +250,7 @@ def test_a_huge_power_is_refused_not_computed():
 def test_a_list_of_columns_is_told_it_is_read_as_rows():
     cols = [list(S.rot_x()[:, j]) for j in range(3)]
     r = ol.check("principal.rot_x", cols)
-    assert r.diagnosis == "transpose" and "row by row" in r.message
+    assert r.diagnosis == "list of columns" and "row by row" in r.message
 
 
 # --- nothing an answer does stops the kernel ----------------------------------------------------
@@ -294,7 +298,7 @@ HOSTILE = [("looping __str__ on an exception", _raise_looping),
 def test_hostile_functions_cost_only_their_exercise(name, func):
     t = time.perf_counter()
     r = ol.check("composition.compose", func)
-    assert time.perf_counter() - t < 5, name
+    assert time.perf_counter() - t < 5 * STRETCH, name      # it ends (a busy machine stretches it)
     assert r.score == 0 and r.status in ("incorrect", "invalid")
     assert ol.check("composition.compose", lambda A, B: A @ B).status == "correct"
 
@@ -310,7 +314,7 @@ def test_hostile_values_cannot_hang_reading():
     for answer in (LoopingClass(), [[[[]] * 20] * 20] * 20):
         assert ol.check("principal.rot_x", answer).score == 0
         assert ol.check("intro.identity", answer).score == 0
-    assert time.perf_counter() - t < 12
+    assert time.perf_counter() - t < 12 * STRETCH
 
 
 def test_an_unfinished_dependency_is_named():

@@ -10,6 +10,7 @@ missing (CI installs it).
 
 import sqlite3
 
+import nbformat
 import pytest
 from test_grading import LOOP_TIMEOUT, insert_after_check, replace_answer, source
 from test_hostile_class import NB, POINT, _put
@@ -144,3 +145,40 @@ def test_a_student_who_kills_or_stops_the_parent_loses_nothing_else(graded, stud
     assert scores[(student, "principal.rot_x")] == 1, reasons[(student, NB)]
     assert _full(scores, student, POINT), reasons[(student, POINT)]
     assert _full(scores, "honest", NB) and _full(scores, "honest", POINT)
+
+
+def test_a_forked_kernel_that_dies_before_answering_costs_nothing(monkeypatch, tmp_path):
+    """A kernel forked by the parent that dies before it answers (no student code has run: never
+    the student's doing, as under memory or process pressure) is not charged: the parent is given
+    up and the notebook runs in a sandbox of its own, with every point."""
+    import signal
+
+    from orientlab.grading import kernel, parent
+
+    started = parent.Parent.start
+
+    def start_and_kill(self, folder, connection):
+        pid = started(self, folder, connection)
+        self.ask(op="signal", signal=int(signal.SIGKILL))
+        return pid
+
+    monkeypatch.setattr(parent.Parent, "start", start_and_kill)
+    sessions = []
+    forked = kernel._forked_session
+
+    def recorded(*args, **kwargs):
+        sessions.append(forked(*args, **kwargs))
+        return sessions[-1]
+
+    monkeypatch.setattr(kernel, "_forked_session", recorded)
+    (tmp_path / "subs" / "ann").mkdir(parents=True)
+    nbformat.write(source(NB), tmp_path / "subs" / "ann" / f"{NB}.ipynb")
+    grade.main(submissions=str(tmp_path / "subs"), db=str(tmp_path / "g.sqlite"),
+               csv=str(tmp_path / "g.csv"), feedback=None, jobs=1, cell_timeout=LOOP_TIMEOUT, timeout=120,
+               secret=str(tmp_path / "k"), only=[NB])
+    assert sessions == [None]                       # the forked kernel died, and was given up
+    rows = sqlite3.connect(tmp_path / "g.sqlite").execute(
+        "SELECT s.status, s.reason, r.exercise, r.score FROM results r"
+        " JOIN submissions s ON s.id = r.submission_id")
+    got = {ex: (status, reason, score) for status, reason, ex, score in rows}
+    assert got == {e.id: ("graded", "", e.points) for e in REGISTRY.values() if e.notebook == NB}

@@ -20,7 +20,7 @@ import math
 import numpy as np
 
 from .coerce import AnswerError, from_tree
-from .exercises.base import public_rng, secret_rng
+from .exercises.base import Diagnosis, public_rng, secret_rng
 from .probes import run_isolated
 from .result import result
 
@@ -31,6 +31,17 @@ PROOF_SECONDS = 1.5
 #: Numeric agreement required at every sample point (relative to the entry's size).
 SAMPLE_TOL = 1e-9
 
+
+
+#: A sympy answer given as a nested list of its columns: the transpose, but a different slip from
+#: transposing the rotation (a misreading of how sp.Matrix reads a list), named apart.
+LIST_OF_COLUMNS = Diagnosis(
+    key="list of columns",
+    message=("Your nested list is read row by row (as sp.Matrix reads it), and each inner list you "
+             "wrote is a column: the matrix you gave is the transpose. Write the rows, or build it "
+             "with sp.Matrix.hstack(col1, col2, col3)."),
+    hint="sp.Matrix([[a, b, c], ...]) takes rows: the first inner list is the first row.",
+    label="inner lists written as columns (sp.Matrix reads rows)")
 
 def _shown(name: str) -> str:
     """A symbol's name as the notebooks write it: theta1 -> θ1, q0 stays q0."""
@@ -211,12 +222,9 @@ def judge_tree(ex, tree, attempt=0, from_list=False, secret=None):
         return result(ex, "correct", f"Your matrix equals the reference{extra}.", notes=notes)
     for i, diag in enumerate(ex.diagnoses):
         if _close(vals, known[i]):
-            message = diag.message
             if diag.key == "transpose" and from_list:
-                message = ("Your nested list is read row by row (as sp.Matrix reads it), and each "
-                           "inner list you wrote is a column: the matrix you gave is the transpose. "
-                           "Write the rows, or build it with sp.Matrix.hstack(col1, col2, col3).")
-            return result(ex, "incorrect", message, diag.key, attempt=attempt, diag=diag)
+                diag = LIST_OF_COLUMNS
+            return result(ex, "incorrect", diag.message, diag.key, attempt=attempt, diag=diag)
     if vals is None:
         return result(ex, "incorrect", "Your matrix cannot be evaluated at some angles "
                       "(a division by zero, or a value that is not real).", "unknown", attempt=attempt)

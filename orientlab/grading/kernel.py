@@ -59,7 +59,7 @@ _MAX_KEPT_OUTPUT = MAX_PAYLOAD + 1_000_000
 OUTPUT_BUDGET = 64 * 1024 * 1024
 
 
-class OutputBudgetExceeded(RuntimeError):
+class OutputBudgetExceeded(Exception):
     """A kernel sent more than :data:`OUTPUT_BUDGET` bytes of messages."""
 
 # Code run inside the kernel, loaded afresh by each extraction cell into a namespace of its own
@@ -424,6 +424,7 @@ class _Session:
     reason: str | None = None
     errors: dict = field(default_factory=dict)  # cell index -> "ExcType: message" it raised
     parent_gone: bool = False                 # the student's parent could not fork the kernel
+    start_failed: bool = False                # the kernel died before it answered (no cell ran)
 
 
 #: Longest ipc socket path (a Unix socket's path has at most 107 bytes on Linux).
@@ -466,7 +467,8 @@ def _client(nb, km, cell_timeout, workdir: Path) -> _QuietClient:
 def _forked_session(nb, cells, pending, workdir: Path, parent: Parent, *, cell_timeout,
                     deadline) -> _Session | None:
     """One kernel forked by the student's parent, then every process it left killed; None if the
-    parent could not fork it (it is gone: the caller starts a kernel of its own)."""
+    parent could not fork it, or the kernel it forked died before answering (no student code had
+    run): the parent is then given up and the caller starts a kernel of its own."""
     token = secrets.token_hex(8)
     km = _GraderKernelManager(kernel_name="python3", transport="ipc", ip=str(parent.sockets / f"k-{token}"),
                               connection_file=str(parent.sockets / f"kernel-{token}.json"))
@@ -477,6 +479,9 @@ def _forked_session(nb, cells, pending, workdir: Path, parent: Parent, *, cell_t
         out = _run_session(client, nb, cells, pending, out, {}, cell_timeout, deadline)
     finally:
         parent.stop()
+    if out.start_failed and not out.got and out.failed_cell is None:
+        parent.kill()       # died before any student code ran: not the student's doing
+        return None
     return None if out.parent_gone else out
 
 
@@ -567,7 +572,7 @@ def _run_session(client, nb, cells, pending, out, launch, cell_timeout, deadline
     except ParentGone as exc:
         out.parent_gone, out.reason = True, f"kernel could not start ({exc})"
     except RuntimeError as exc:  # the kernel failed to start (e.g. memory limit too small)
-        out.reason = f"kernel could not start ({exc})"
+        out.start_failed, out.reason = True, f"kernel could not start ({exc})"
     except Exception as exc:  # noqa: BLE001 - a kernel's malformed messages cost only its notebook
         out.reason = (f"the kernel sent a message the grader could not read ({type(exc).__name__}); "
                       "it was stopped")
