@@ -45,23 +45,6 @@ REBOUND = frozenset({"print", "repr", "str", "float", "int", "isinstance", "type
 #: Names of the input and output history.
 _HISTORY = re.compile(r"^(In|Out|_ih|_oh|_dh|_i+|_i\d+|_\d+)$")
 
-#: exercise id -> the orientlab functions that *are* its answer.
-REFERENCE_FUNCTIONS = {
-    "composition.normalize": ("project_to_so3",),
-    "euler.rpy_from_matrix": ("rpy_from_matrix", "euler_from_matrix"),
-    "axis_angle.rodrigues": ("matrix_from_axis_angle",),
-    "axis_angle.from_matrix": ("axis_angle_from_matrix",),
-    "quaternion.multiply": ("quat_multiply",),
-    "quaternion.rotate": ("quat_rotate", "matrix_from_quat"),
-    "quaternion.from_axis_angle": ("quat_from_axis_angle",),
-    "principal.rot_x": ("S.rot_x", "principal_rotation"),
-    "principal.rot_y": ("S.rot_y", "principal_rotation"),
-    "principal.rot_z": ("S.rot_z", "principal_rotation"),
-    "euler.rpy_matrix": ("rpy_matrix",),
-    "quaternion.to_matrix": ("quat_to_matrix",),
-}
-
-
 def _python(source: str) -> ast.Module | None:
     """The syntax tree of a code cell as IPython runs it (magics and ``!`` lines included)."""
     try:
@@ -225,7 +208,7 @@ def _references(exercises) -> dict[str, str]:
     """Function name -> exercise id, for orientlab's implementations of these exercises."""
     out = {}
     for ex in exercises:
-        for name in (*REFERENCE_FUNCTIONS.get(ex.id, ()), *getattr(ex, "reference_calls", ())):
+        for name in getattr(ex, "reference_calls", ()):
             out.setdefault(name.split(".")[-1], ex.id)
     return out
 

@@ -116,6 +116,7 @@ def _transpose_axis_angle(o, *args):
 EXERCISES = [
     Exercise(
         id="axis_angle.rodrigues", notebook="05-axis-angle", variable="rodrigues", points=2,
+        reference_calls=("ol.matrix_from_axis_angle",),
         kind="function",
         expects="a function rodrigues(axis, angle) returning the 3x3 rotation matrix",
         reference=ol.matrix_from_axis_angle, output="matrix",
@@ -142,6 +143,7 @@ EXERCISES = [
     ),
     Exercise(
         id="axis_angle.from_matrix", notebook="05-axis-angle", variable="axis_angle_of", points=2,
+        reference_calls=("ol.axis_angle_from_matrix",),
         kind="function",
         expects="a function axis_angle_of(R) returning (axis, angle): a unit axis and the angle",
         reference=ol.axis_angle_from_matrix, output="axis-angle", probes=_probes_axis_angle_of,

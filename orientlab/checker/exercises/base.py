@@ -118,7 +118,9 @@ class Exercise:
     accept: Callable | None = None   # value exercises: any answer with accept(output) is correct
     depends_on: tuple = ()           # answer variables of other exercises this one calls
     section: str = ""                # the notebook section that teaches it
-    reference_calls: tuple = ()      # calls that build the answer (a release may not display them)
+    #: orientlab's functions that *are* the answer (``S.rot_x``, ``ol.rpy_from_matrix``): the grader
+    #: flags a submission that binds them, a release may not display what they return
+    reference_calls: tuple = ()
 
     def summary(self) -> dict:
         """The public description: id, notebook, variable, points, kind (sympy, function or

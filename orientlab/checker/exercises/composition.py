@@ -150,6 +150,7 @@ EXERCISES = [
     ),
     Exercise(
         id="composition.normalize", notebook="03-points-and-composition", variable="normalize_rotation",
+        reference_calls=("ol.project_to_so3",),
         points=1, kind="function",
         expects="a function normalize_rotation(M) returning the nearest rotation matrix (3x3, det +1)",
         reference=ol.project_to_so3, output="matrix", probes=_probes_normalize, draw=_draw_drifted,

@@ -157,6 +157,7 @@ EXERCISES = [
     ),
     Exercise(
         id="euler.rpy_from_matrix", notebook="04-euler-angles", variable="rpy_from_R", points=2,
+        reference_calls=("ol.rpy_from_matrix", "ol.euler_from_matrix"),
         kind="function",
         expects="a function rpy_from_R(R) returning (roll, pitch, yaw) in radians",
         reference=_rpy, output="rpy", probes=_probes_rpy, draw=_draw_rpy,

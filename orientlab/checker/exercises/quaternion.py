@@ -94,6 +94,7 @@ def _not_unit(outputs, probes, wrong):
 EXERCISES = [
     Exercise(
         id="quaternion.multiply", notebook="06-unit-quaternions", variable="quat_mult", points=2,
+        reference_calls=("ol.quat_multiply",),
         kind="function",
         expects="a function quat_mult(p, q) returning the Hamilton product p q, scalar first",
         reference=ol.quat_multiply, output="quaternion-exact", probes=_probes_quat_multiply,
@@ -126,6 +127,7 @@ EXERCISES = [
     ),
     Exercise(
         id="quaternion.rotate", notebook="06-unit-quaternions", variable="rotate_point", points=2,
+        reference_calls=("ol.quat_rotate", "ol.matrix_from_quat"),
         kind="function",
         expects="a function rotate_point(q, x) returning x rotated by the unit quaternion q (a 3-vector)",
         reference=ol.quat_rotate, output="vector", probes=_probes_quat_rotate, draw=_draw_rotate,
@@ -166,6 +168,7 @@ EXERCISES = [
     ),
     Exercise(
         id="quaternion.from_axis_angle", notebook="06-unit-quaternions", variable="q_from_axis_angle",
+        reference_calls=("ol.quat_from_axis_angle",),
         points=1, kind="function",
         expects="a function q_from_axis_angle(axis, angle) returning a unit quaternion, scalar first",
         reference=ol.quat_from_axis_angle, output="quaternion",
