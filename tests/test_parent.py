@@ -182,3 +182,24 @@ def test_a_forked_kernel_that_dies_before_answering_costs_nothing(monkeypatch, t
         " JOIN submissions s ON s.id = r.submission_id")
     got = {ex: (status, reason, score) for status, reason, ex, score in rows}
     assert got == {e.id: ("graded", "", e.points) for e in REGISTRY.values() if e.notebook == NB}
+
+
+def test_a_long_tmpdir_still_grades(monkeypatch, tmp_path):
+    """A TMPDIR so long that ipc socket paths in it would pass the 107 bytes a Unix socket path
+    may have: the sockets go to a short folder under /tmp and the notebook gets every point."""
+    import tempfile
+
+    long = tmp_path / ("a-rather-long-folder-name-" * 4) / "tmp"
+    long.mkdir(parents=True)
+    monkeypatch.setenv("TMPDIR", str(long))
+    monkeypatch.setattr(tempfile, "tempdir", None)
+    (tmp_path / "subs" / "ann").mkdir(parents=True)
+    nbformat.write(source(NB), tmp_path / "subs" / "ann" / f"{NB}.ipynb")
+    grade.main(submissions=str(tmp_path / "subs"), db=str(tmp_path / "g.sqlite"),
+               csv=str(tmp_path / "g.csv"), feedback=None, jobs=1, cell_timeout=LOOP_TIMEOUT, timeout=120,
+               secret=str(tmp_path / "k"), only=[NB])
+    rows = sqlite3.connect(tmp_path / "g.sqlite").execute(
+        "SELECT s.reason, r.exercise, r.score FROM results r JOIN submissions s ON s.id = r.submission_id")
+    assert {ex: (reason, score) for reason, ex, score in rows} == {
+        e.id: ("", e.points) for e in REGISTRY.values() if e.notebook == NB}
+    assert not list(long.iterdir()), "the grader left scratch folders behind"

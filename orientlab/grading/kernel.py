@@ -431,6 +431,16 @@ class _Session:
 MAX_SOCKET_PATH = 100
 
 
+def socket_folder(preferred: Path, longest: str) -> Path:
+    """The folder for a kernel's ipc sockets: ``preferred`` (made, mode 0700), or a new folder
+    under /tmp where ``preferred / longest`` would be longer than a socket path may be (a long
+    TMPDIR)."""
+    if len(str(preferred / longest)) <= MAX_SOCKET_PATH:
+        preferred.mkdir(mode=0o700, exist_ok=True)
+        return preferred
+    return Path(tempfile.mkdtemp(prefix=f"{SCRATCH_PREFIX}{os.getpid()}-", dir="/tmp"))
+
+
 def _kernel_manager(workdir: Path, sandboxed: bool, memory_mb: int,
                     run_as: int | None = None) -> _GraderKernelManager:
     """A kernel manager for one session; sandboxed kernels talk over ipc sockets in a private
@@ -445,11 +455,9 @@ def _kernel_manager(workdir: Path, sandboxed: bool, memory_mb: int,
         km = _GraderKernelManager(kernel_name="python3", connection_file=str(conn / "kernel.json"))
         km.run_as = run_as
         return km
-    sockets = workdir.parent / "sockets"
-    if len(str(sockets / "k-65535")) > MAX_SOCKET_PATH:    # a long TMPDIR: ipc paths must be short
-        sockets = Path(tempfile.mkdtemp(prefix=f"{SCRATCH_PREFIX}{os.getpid()}-", dir="/tmp"))
-        (workdir.parent / "sockets-at").write_text(str(sockets))
-    sockets.mkdir(mode=0o700, exist_ok=True)
+    sockets = socket_folder(workdir.parent / "sockets", "k-65535")
+    if sockets != workdir.parent / "sockets":
+        (workdir.parent / "sockets-at").write_text(str(sockets))      # removed with the scratch
     km = _GraderKernelManager(kernel_name="python3", transport="ipc", ip=str(sockets / "k"),
                               connection_file=str(sockets / "kernel.json"))
     km.sandbox_spec = (workdir, sockets, memory_mb)

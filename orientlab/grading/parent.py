@@ -292,17 +292,13 @@ class Parent:
         """Start the parent's sandbox; with ``wait``, wait until it has imported :data:`PRELOAD`
         (else :meth:`wait_ready` does, later)."""
         from .cgroup import KernelGroup
-        from .kernel import MAX_SOCKET_PATH, SCRATCH_PREFIX
+        from .kernel import SCRATCH_PREFIX, socket_folder
         from .sandbox import parent_argv
 
         self.scratch = Path(tempfile.mkdtemp(prefix=f"{SCRATCH_PREFIX}{os.getpid()}-"))
         self.folder = self.scratch / "runs"
         self.folder.mkdir()
-        self.sockets = self.scratch / "sockets"
-        if len(str(self.sockets / "k-0123456789abcdef-65535")) > MAX_SOCKET_PATH:
-            self.sockets = Path(tempfile.mkdtemp(prefix=f"{SCRATCH_PREFIX}{os.getpid()}-", dir="/tmp"))
-        else:
-            self.sockets.mkdir(mode=0o700)
+        self.sockets = socket_folder(self.scratch / "sockets", "k-0123456789abcdef-65535")
         self.group = KernelGroup(max_processes + OWN_PROCESSES, memory_mb)
         self.proc = None
         self.alive = False
