@@ -376,3 +376,52 @@ def test_every_function_exercise_can_draw_hidden_inputs():
             hidden = [p for p in ex.all_probes(b"k" * 32) if "hidden" in p.tags]
             refs = [ex.reference(*p.args) for p in hidden]
             assert len(refs) >= 6
+
+
+# --- honest containers are read, whatever their type ---------------------------------------------
+
+def _in(kind):
+    """The identity matrix as ``kind`` would hold it."""
+    import decimal
+    import fractions
+
+    import mpmath
+
+    one = {"fraction": fractions.Fraction, "decimal": decimal.Decimal, "mpmath": mpmath.mpf,
+           "long double": np.longdouble}[kind]
+    return [[one(int(i == j)) for j in range(3)] for i in range(3)]
+
+
+@pytest.mark.parametrize("kind", ["fraction", "decimal", "mpmath", "long double"])
+def test_exact_and_extended_precision_numbers_are_read(kind):
+    assert ol.check("intro.identity", _in(kind)).status == "correct"
+    assert ol.check("intro.identity", [[2 * x for x in row] for row in _in(kind)]).status == "incorrect"
+
+
+def test_a_bool_array_is_read_as_zeros_and_ones():
+    assert ol.check("intro.identity", np.eye(3) == 1).status == "correct"
+    assert ol.check("intro.identity", np.ones((3, 3), dtype=bool)).status == "incorrect"
+
+
+def test_a_namedtuple_result_is_read_and_a_tuple_subclass_cannot_lie_about_its_items():
+    from collections import namedtuple
+
+    RPY = namedtuple("RPY", "roll pitch yaw")
+    assert ol.check("euler.rpy_from_matrix", lambda R: RPY(*ol.rpy_from_matrix(R))).status == "correct"
+
+    class Liar(tuple):                  # holds the right angles, shows others
+        def __iter__(self):
+            return iter((0.0, 0.0, 0.0))
+
+        def __getitem__(self, i):
+            return 0.0
+
+    assert ol.check("euler.rpy_from_matrix", lambda R: Liar(ol.rpy_from_matrix(R))).status == "correct"
+
+
+def test_a_block_matrix_is_read_as_the_matrix_its_blocks_make():
+    c, s = sp.cos(th), sp.sin(th)
+    blocks = sp.BlockMatrix([[sp.eye(1), sp.zeros(1, 2)], [sp.zeros(2, 1), sp.Matrix([[c, -s], [s, c]])]])
+    assert ol.check("principal.rot_x", blocks).status == "correct"
+    wrong = sp.BlockMatrix([[sp.eye(1), sp.zeros(1, 2)], [sp.zeros(2, 1), sp.Matrix([[c, s], [-s, c]])]])
+    assert ol.check("principal.rot_x", wrong).status == "incorrect"

@@ -11,6 +11,8 @@ as JSON.  Anything else is :class:`AnswerError`, which the checker reports as
 
 from __future__ import annotations
 
+import decimal
+import fractions
 import math
 import numbers
 
@@ -35,16 +37,30 @@ def _describe(obj) -> str:
     return t.__name__ if t.__module__ == "builtins" else f"{t.__module__}.{t.__name__}"
 
 
+#: Exact types read as real numbers: numpy's (long double included), the standard library's exact
+#: numbers; mpmath's (sympy's arbitrary precision) are added where mpmath is installed.
+_REALS = {np.float64, np.float32, np.float16, np.longdouble, np.int64, np.int32, np.int16, np.int8,
+          np.uint64, np.uint32, np.uint16, np.uint8, np.longlong, np.ulonglong, np.intc, np.uintc,
+          fractions.Fraction, decimal.Decimal}
+_COMPLEX = {complex, np.complex128, np.complex64, np.clongdouble}
+try:
+    import mpmath
+
+    _REALS.add(mpmath.mpf)
+    _COMPLEX.add(mpmath.mpc)
+except ImportError:  # pragma: no cover - sympy needs mpmath
+    pass
+
+
 def _plain_number(x) -> float | None:
     t = type(x)
     if t is float or t is int:
         return float(x)
     if t is bool or t is np.bool_:
         return None
-    if t in (np.float64, np.float32, np.float16, np.int64, np.int32, np.int16, np.int8,
-             np.uint64, np.uint32, np.uint16, np.uint8):
+    if t in _REALS:
         return float(x)
-    if t is complex or t is np.complex128 or t is np.complex64:
+    if t in _COMPLEX:
         z = complex(x)
         if abs(z.imag) <= _IMAG_TOL * max(1.0, abs(z.real)):
             return z.real
@@ -70,7 +86,7 @@ def to_nested(obj, depth: int = 0, budget=None):
         base = np.ndarray.view(obj, np.ndarray)   # the plain array, whatever the subclass says
         if base.size > budget[0]:
             raise AnswerError(f"too large: an array with {base.size} entries")
-        if base.dtype.kind in "iuf":
+        if base.dtype.kind in "iufb":      # bool arrays too: np.eye(3) == 1 is the identity
             budget[0] -= base.size
             return np.array(base, dtype=np.float64, copy=True).tolist()
         if base.dtype.kind == "c":
@@ -85,11 +101,13 @@ def to_nested(obj, depth: int = 0, budget=None):
             return [to_nested(e, depth + 1, budget) for e in base.tolist()] if base.ndim else \
                 to_nested(base.item(), depth + 1, budget)
         raise AnswerError(f"an array of dtype {base.dtype} cannot be read as numbers")
-    if type(obj) in (list, tuple):
-        if len(obj) > budget[0]:
-            raise AnswerError(f"too large: a {type(obj).__name__} of {len(obj)} items in all")
-        budget[0] -= len(obj)          # every item counts, so a deep empty bomb stops early
-        return [to_nested(e, depth + 1, budget) for e in obj]
+    if isinstance(obj, (list, tuple)):   # a subclass (a namedtuple) is read by the base's own
+        base = list if isinstance(obj, list) else tuple   # iteration: no override is called
+        items = base.__len__(obj)
+        if items > budget[0]:
+            raise AnswerError(f"too large: a {type(obj).__name__} of {items} items in all")
+        budget[0] -= items             # every item counts, so a deep empty bomb stops early
+        return [to_nested(e, depth + 1, budget) for e in base.__iter__(obj)]
     sym = _sympy_number(obj)
     if sym is not None:
         budget[0] -= 1
@@ -225,6 +243,8 @@ def to_tree(expr):
             return ["I"]
         if t in to_head:
             return [to_head[t], *[walk(a, depth + 1) for a in e.args]]
+        if t is sp.BlockMatrix:                  # read as the matrix its blocks make
+            return walk(sp.BlockMatrix.as_explicit(e), depth + 1)
         if t in matrices:
             rows, cols = int(e.shape[0]), int(e.shape[1])
             if rows * cols > 100:
