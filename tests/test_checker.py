@@ -58,6 +58,16 @@ def _rpy_snaps_near_lock(R):
     return _rpy_roll_zero_at_lock(R)
 
 
+def _rpy_lock_from_one_side(sign):
+    """A lock branch read off the matrix at pitch = sign 90 degrees only (wrong on the other side)."""
+    def rpy(R):
+        pitch = np.arctan2(-R[2, 0], np.hypot(R[0, 0], R[1, 0]))
+        if np.hypot(R[0, 0], R[1, 0]) < 1e-14:
+            return [0.0, pitch, -sign * np.arctan2(sign * R[0, 1], R[0, 2] * sign)]
+        return _rpy_roll_zero_at_lock(R)
+    return rpy
+
+
 def _rpy_atan2(R):
     pitch = np.arctan2(-R[2, 0], np.hypot(R[0, 0], R[1, 0]))
     if R[0, 0] == 0 and R[1, 0] == 0:           # exactly locked: roll = 0
@@ -208,6 +218,8 @@ MISTAKES = [
     ("euler.rpy_from_matrix", lambda R: _rpy_atan2(R.T), "transpose"),
     ("euler.rpy_from_matrix", _rpy_naive, "no lock branch"),
     ("euler.rpy_from_matrix", _rpy_snaps_near_lock, "snaps near lock"),
+    ("euler.rpy_from_matrix", _rpy_lock_from_one_side(+1), "lock branch wrong at -90"),
+    ("euler.rpy_from_matrix", _rpy_lock_from_one_side(-1), "lock branch wrong at +90"),
     ("euler.rpy_from_matrix", _rpy_nan_at_lock, "nan at gimbal lock"),
     ("axis_angle.rodrigues", lambda a, t: _rodrigues_hand(a, t).T, "transpose"),
     ("axis_angle.rodrigues", lambda a, t: _rodrigues_hand(a, np.deg2rad(t)), "degrees"),

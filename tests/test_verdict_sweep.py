@@ -183,6 +183,15 @@ def rpy_snaps_below(threshold):
     return rpy
 
 
+def rpy_lock_branch_from_plus_90(R):
+    """A lock branch read off the matrix at pitch = +90 degrees only: wrong at -90."""
+    c = np.hypot(R[0, 0], R[1, 0])
+    pitch = np.arctan2(-R[2, 0], c)
+    if c < 1e-14:
+        return 0.0, pitch, -np.arctan2(R[0, 1], R[0, 2])
+    return np.arctan2(R[2, 1], R[2, 2]), pitch, np.arctan2(R[1, 0], R[0, 0])
+
+
 def rpy_wrong_for_steep_pitch(R):
     """Right except for pitch in (1.2, 1.5) rad, where the yaw sign is flipped."""
     r, p, y = ol.rpy_from_matrix(R)
@@ -227,7 +236,8 @@ MISTAKES = {
                                ("no near-pi branch", aa_no_pi_branch)],
     "euler.rpy_from_matrix": [("locked below cos(pitch) 1e-5", rpy_snaps_below(1e-5)),
                               ("locked below cos(pitch) 1e-3", rpy_snaps_below(1e-3)),
-                              ("yaw sign wrong for pitch in (1.2, 1.5)", rpy_wrong_for_steep_pitch)],
+                              ("yaw sign wrong for pitch in (1.2, 1.5)", rpy_wrong_for_steep_pitch),
+                              ("lock branch from the +90 matrix only", rpy_lock_branch_from_plus_90)],
 }
 
 
@@ -372,3 +382,9 @@ def test_delegation_to_orientlab_is_flagged_for_review_wherever_it_hides(tmp_pat
     env = {"ol": ol}
     exec(code, env)                                                       # noqa: S102
     assert "orientlab's own" in " ".join(quiet_check("euler.rpy_from_matrix", env["rpy_from_R"]).notes)
+
+
+def test_a_lock_branch_wrong_on_one_side_is_named_with_its_side():
+    check = quiet_check("euler.rpy_from_matrix", rpy_lock_branch_from_plus_90)
+    assert check.diagnosis == "lock branch wrong at -90", check.message
+    assert "right at pitch = +90 degrees and wrong at -90" in check.message

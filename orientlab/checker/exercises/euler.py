@@ -59,28 +59,35 @@ def _redraw_near_lock(distance):
     return redraw
 
 
-def _redraw_exact_lock(rng):
-    return (exact_lock(rng.choice([-1, 1]), rng.uniform(-np.pi, np.pi)),)
+def _redraw_exact_lock(sign: int):
+    """A fresh rotation exactly at gimbal lock on the side ``sign`` (pitch = sign 90 degrees)."""
+    def redraw(rng):
+        return (exact_lock(sign, rng.uniform(-np.pi, np.pi)),)
+    return redraw
+
+
+#: The tag of the probes exactly at gimbal lock on each side.
+SIDE = {+1: "lock +90", -1: "lock -90"}
 
 
 def _probes_rpy():
     """Random rotations; gimbal lock exactly (as float math and as a hand-written frame gives it);
     and pitch at every decade 10^-0.5 .. 1e-12 from +-90 degrees, where the textbook formulas lose
     precision and a snapping method switches to its lock branch."""
-    lock = tagged("exact lock")
+    plus, minus = tagged("exact lock", SIDE[+1]), tagged("exact lock", SIDE[-1])
     near = tagged("near lock", NEAR_SINGULAR)
     rng = public_rng("rpy-near-lock")
     probes = [Probe("a random rotation", (R,)) for R in rotations("rpy", 5)]
     probes += [
         Probe("the identity", (np.eye(3),), tagged("identity")),
-        Probe("pitch = +90 degrees exactly (gimbal lock)", (exact_lock(+1, 0.8),), lock,
-              _redraw_exact_lock, "gimbal lock exactly"),
-        Probe("pitch = -90 degrees exactly (gimbal lock)", (exact_lock(-1, -1.9),), lock,
-              _redraw_exact_lock, "gimbal lock exactly"),
-        Probe("a hand-written frame at pitch = +90 degrees", (exact_lock(+1, 0.0, (1.0, 0.0)),), lock),
-        Probe("a hand-written frame at pitch = -90 degrees", (exact_lock(-1, 0.0, (0.0, 1.0)),), lock),
+        Probe("pitch = +90 degrees exactly (gimbal lock)", (exact_lock(+1, 0.8),), plus,
+              _redraw_exact_lock(+1), "gimbal lock exactly, pitch +90 degrees"),
+        Probe("pitch = -90 degrees exactly (gimbal lock)", (exact_lock(-1, -1.9),), minus,
+              _redraw_exact_lock(-1), "gimbal lock exactly, pitch -90 degrees"),
+        Probe("a hand-written frame at pitch = +90 degrees", (exact_lock(+1, 0.0, (1.0, 0.0)),), plus),
+        Probe("a hand-written frame at pitch = -90 degrees", (exact_lock(-1, 0.0, (0.0, 1.0)),), minus),
         Probe("pitch = +90 degrees as float math gives it", (ol.matrix_from_rpy(0.3, np.pi / 2, -0.5),),
-              lock),
+              plus),
     ]
     for i, d in enumerate(DECADES):
         sign = 1 if i % 2 == 0 else -1
@@ -105,6 +112,33 @@ def _rpy(R):
         warnings.simplefilter("ignore", ol.GimbalLockWarning)
         r, p, y = ol.rpy_from_matrix(R)
     return np.array([r, p, y])
+
+
+def _only_at(tag):
+    """Wrong at a probe tagged ``tag`` and right at every other exact-lock probe."""
+    def test(outputs, probes, wrong):
+        at = [w for w, p in zip(wrong, probes, strict=True) if "exact lock" in p.tags]
+        side = [w for w, p in zip(wrong, probes, strict=True) if tag in p.tags]
+        return any(side) and sum(at) == sum(side)
+    return test
+
+
+def _one_side_wrong(sign: int) -> Diagnosis:
+    """The lock branch right on one side of gimbal lock, wrong on the other (a formula taken from
+    the matrix at pitch = +90 degrees only, or -90 only)."""
+    there, other = f"{sign * 90:+d}", f"{-sign * 90:+d}"
+    combo, matrix = (("roll + yaw", "[[0, -sin(r + y), -cos(r + y)], [0, cos(r + y), -sin(r + y)], "
+                      "[1, 0, 0]]") if sign < 0 else
+                     ("roll - yaw", "[[0, sin(r - y), cos(r - y)], [0, cos(r - y), -sin(r - y)], "
+                      "[-1, 0, 0]]"))
+    return Diagnosis(
+        f"lock branch wrong at {there}",
+        f"Your lock branch is right at pitch = {other} degrees and wrong at {there}: on that side "
+        f"only {combo} is determined, and R = {matrix}. Take yaw from entries whose meaning is the "
+        "same on both sides (with roll = 0, yaw = atan2(-r12, r22)), or branch on the sign of r31.",
+        test=_only_at(SIDE[sign]), where=tagged(SIDE[sign]),
+        hint=f"Write R = Rz(y) Ry({there} degrees) Rx(r) out by hand: which entries hold the angle?",
+        label=f"lock branch wrong at pitch {there} degrees")
 
 
 def _euler_xyz(R):
@@ -186,6 +220,7 @@ EXERCISES = [
                       "is R = Rz(yaw) Ry(pitch) Rx(roll): r31 = -sin(pitch).",
                       variant=_euler_xyz, hint="In Rz Ry Rx the entry r31 is -sin(θ2).",
                       label=FIXED_AXES),
+            *[_one_side_wrong(sign) for sign in (-1, +1)],
             Diagnosis("no lock branch",
                       "Right away from gimbal lock, wrong exactly at it (pitch = ±90 degrees with "
                       "exact zeros, as a hand-written frame has): there r32 = r33 = 0 and "
