@@ -195,6 +195,10 @@ MISTAKES = [
     ("principal.rot_y", S.rot_y(-th), "transpose"),
     ("principal.rot_y", S.rot_x(th), "wrong axis"),
     ("principal.rot_z", S.rot_z().T, "transpose"),
+    ("principal.rot_x", S.rot_x(sp.rad(th)), "degrees"),
+    ("principal.rot_y", S.rot_y(sp.rad(th)), "degrees"),
+    ("principal.rot_z", S.rot_z(th * sp.pi / 180), "degrees"),
+    ("euler.rpy_matrix", S.rot_z(sp.rad(t3)) * S.rot_y(sp.rad(t2)) * S.rot_x(sp.rad(t1)), "degrees"),
     ("euler.rpy_matrix", S.rot_x(t1) * S.rot_y(t2) * S.rot_z(t3), "reversed order"),
     ("euler.rpy_matrix", S.rot_z(t1) * S.rot_y(t2) * S.rot_x(t3), "swapped angles"),
     ("euler.rpy_matrix", _slide_rpy().T, "transpose"),
@@ -490,3 +494,10 @@ def test_an_unknown_symbol_is_named_with_the_symbols_as_the_notebook_writes_them
     assert res.status == "invalid"
     assert "uses phi; expected only θ1 (S.theta1), θ2 (S.theta2), θ3 (S.theta3)" in res.message
     assert "theta1," not in res.message
+
+
+def test_a_new_symbol_that_looks_like_theta_is_named_as_such():
+    twin = sp.Symbol("θ")
+    r = ol.check("principal.rot_x", S.rot_x().subs(S.theta, twin))
+    assert r.status == "invalid"
+    assert "new symbol named 'θ'" in r.message and "S.theta (named 'theta'" in r.message

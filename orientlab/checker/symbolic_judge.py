@@ -198,6 +198,13 @@ def judge_tree(ex, tree, attempt=0, from_list=False, secret=None):
     if unknown:
         allowed = ", ".join(f"{_shown(n)} (S.{n})" for n in ex.symbols)
         msg = f"Your matrix uses {', '.join(unknown)}; expected only {allowed}."
+        shown_as = {_shown(a): a for a in ex.symbols}
+        twin = next((n for n in unknown if n in shown_as), None)
+        if twin:                # sp.Symbol("θ") prints as θ, and so does S.theta, named "theta"
+            real = shown_as[twin]
+            msg = (f"Your matrix uses a new symbol named {twin!r}: it looks like {_shown(real)} but "
+                   f"is not the exercise's S.{real} (named {real!r}, shown as {_shown(real)}). Use "
+                   f"S.{real} from orientlab.symbolic instead of sp.Symbol(...).")
         if ex.unit_quaternion and "q4" in unknown:
             msg += (" The lecture's slide numbers the components q1..q4 with q1 the scalar; in this "
                     "workbook q = q0 + q1 i + q2 j + q3 k, so the scalar is q0.")

@@ -248,6 +248,17 @@ Q_STAR_P_Q = "q* p q: rotates the other way"
 
 #: What the checker says when it names no misconception (keys from ``checker.core``), in plain
 #: words: counted per exercise, never ranked as a habit.
+def in_degrees(M, names):
+    """``M`` with each angle symbol of ``names`` read as degrees (θ -> θ pi / 180)."""
+    import sympy as sp
+
+    from orientlab import symbolic as S
+    return M.subs({getattr(S, n): getattr(S, n) * sp.pi / 180 for n in names}, simultaneous=True)
+
+
+#: A sympy answer whose angles are converted to radians although they are radians already.
+RADIANS_AGAIN = "angles converted with pi/180 (they are radians already)"
+
 UNNAMED = {
     "unknown": "wrong, no named mistake",
     "exception": "raised an exception",

@@ -13,6 +13,7 @@ from .base import (
     DECADES,
     FIXED_AXES,
     NEAR_SINGULAR,
+    RADIANS_AGAIN,
     ROLL_YAW_SWAPPED,
     SINES_SWAPPED,
     Diagnosis,
@@ -20,6 +21,7 @@ from .base import (
     Probe,
     degrees_output,
     draw_rotation_where,
+    in_degrees,
     jittered,
     nan_at,
     public_rng,
@@ -179,6 +181,12 @@ EXERCISES = [
                       variant=lambda: _sym().rpy_matrix().T,
                       hint="Multiply Rz(θ3) * Ry(θ2) * Rx(θ1), in that order.",
                       label="the inverse matrix (R^T of roll-pitch-yaw)"),
+            Diagnosis("degrees",
+                      "This is the roll-pitch-yaw matrix of θ1, θ2, θ3 read as degrees: they are "
+                      "radians already (sympy's sin and cos take radians), so use S.rot_x(S.theta1) "
+                      "etc. with no pi/180 (sp.rad) inside.",
+                      variant=lambda: in_degrees(_sym().rpy_matrix(), ("theta1", "theta2", "theta3")),
+                      label=RADIANS_AGAIN, hint="S.theta1, S.theta2 and S.theta3 are in radians."),
             Diagnosis("transposed factors",
                       "Each of your principal rotations is transposed (the rotation by -θ): check "
                       "the signs of the sines in R_x, R_y and R_z first.",

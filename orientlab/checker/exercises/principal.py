@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from .base import SINES_SWAPPED, Diagnosis, Exercise
+from .base import RADIANS_AGAIN, SINES_SWAPPED, Diagnosis, Exercise, in_degrees
 
 
 def _principal(axis):
@@ -26,6 +26,12 @@ def _exercise(a):
                       variant=lambda: _principal(a)().T, label=SINES_SWAPPED,
                       hint=f"Rotate e_{'xyz'[('xyz'.index(a) + 1) % 3]} by a small positive θ: "
                            "which way does it move? That image is its column."),
+            Diagnosis("degrees",
+                      "This is the rotation by θ degrees: θ is an angle in radians already (sympy's "
+                      "sin and cos take radians), so write sin(θ) and cos(θ), with no pi/180 "
+                      "(sp.rad) inside.",
+                      variant=lambda: in_degrees(_principal(a)(), ("theta",)), label=RADIANS_AGAIN,
+                      hint="S.theta is in radians: sp.cos(S.theta) is already right."),
             *[Diagnosis("wrong axis",
                         f"This is the rotation about the {b} axis, not the {a} axis: the {a} axis "
                         f"must stay fixed, so column {'xyz'.index(a) + 1} is e_{a}.",
