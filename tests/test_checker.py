@@ -213,6 +213,7 @@ MISTAKES = [
     ("composition.normalize", _svd_without_det_fix, "reflection"),
     ("composition.normalize", lambda M: M, "not orthonormal"),
     ("composition.normalize", _gram_schmidt, "gram-schmidt"),
+    ("composition.normalize", lambda M: np.linalg.qr(M)[0], "qr reflection"),      # plain QR
     ("composition.normalize", lambda M: ol.project_to_so3(M) @ ol.rot_x(1e-3), "not nearest"),
     ("composition.normalize", lambda M: (lambda U, S, Vt: U @ np.diag([1, 1, np.linalg.det(U @ Vt.T)])
                                          @ Vt.T)(*np.linalg.svd(M)), "V for V^T"),

@@ -76,6 +76,16 @@ def _reflection_output(outputs, probes, wrong):
                and np.abs(o.T @ o - np.eye(3)).max() <= 1e-6 for o in outputs)
 
 
+def _qr_reflection(outputs, probes, wrong):
+    """Some result is a reflection and some orthonormal det +1 result is not the nearest rotation:
+    QR or Gram-Schmidt (whose Q may have det -1), not the lecture's U V^T (which is the nearest
+    rotation wherever its det is +1)."""
+    far = any(np.isfinite(o).all() and np.linalg.det(o) > 0 and np.abs(o.T @ o - np.eye(3)).max() <= 1e-6
+              and np.abs(o - ol.project_to_so3(p.args[0])).max() > 1e-6
+              for o, p in zip(outputs, probes, strict=True))
+    return far and _reflection_output(outputs, probes, wrong)
+
+
 def _rotation_not_nearest(outputs, probes, wrong):
     return all(ol.is_rotation_matrix(o) for o in outputs)
 
@@ -156,6 +166,14 @@ EXERCISES = [
         reference=ol.project_to_so3, output="matrix", probes=_probes_normalize, draw=_draw_drifted,
         section="Normalisation",
         diagnoses=(
+            Diagnosis("qr reflection",
+                      "For one input your result has det = -1 (a reflection, not a rotation), and "
+                      "where it is a rotation it is not the nearest one: that is QR or Gram-Schmidt, "
+                      "whose Q may come out with det -1 and which keeps the first column's direction "
+                      "and pushes the error into the others. The nearest rotation is the SVD's "
+                      "U diag(1, 1, det(U V^T)) V^T.", test=_qr_reflection,
+                      hint="QR gives an orthonormal Q, but neither det +1 nor the nearest rotation.",
+                      label="QR or Gram-Schmidt: a reflection, and not the nearest"),
             Diagnosis("reflection",
                       "For one input your result has det = -1: it is a reflection, not a rotation. "
                       "That is what the lecture's U V^T gives when det(U V^T) = -1; use "
