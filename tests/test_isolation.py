@@ -103,8 +103,8 @@ def _sleeps(seconds: float):
 @pytest.mark.skipif(not os.path.exists("/proc/self/schedstat") or not hasattr(os, "sched_setaffinity"),
                     reason="needs Linux's /proc/<pid>/schedstat and CPU affinity")
 def test_a_reading_slowed_only_by_a_busy_machine_finishes_and_a_sleeping_one_does_not():
-    """Three busy processes share one CPU with the reading: 0.2 s of its own work takes about
-    0.8 s of wall-clock, past its 0.5 s limit, and it still finishes (the time it waited for the
+    """Three busy processes share one CPU with the reading: 0.1 s of its own work takes about
+    0.4 s of wall-clock, past its 0.3 s limit, and it still finishes (the time it waited for the
     CPU is not its own); an answer that sleeps is stopped at its limit all the same."""
     from orientlab.checker.probes import run_isolated
 
@@ -121,9 +121,9 @@ def test_a_reading_slowed_only_by_a_busy_machine_finishes_and_a_sleeping_one_doe
                 os._exit(0)
             hogs.append(pid)
         start = time.monotonic()
-        assert run_isolated(_uses_cpu(0.2), 0.5) == (["finished"], "done")
-        assert time.monotonic() - start > 0.5, "the machine was not busy: this test shows nothing"
-        assert run_isolated(_sleeps(5), 0.5) == ([], "timeout")
+        assert run_isolated(_uses_cpu(0.1), 0.3) == (["finished"], "done")
+        assert time.monotonic() - start > 0.3, "the machine was not busy: this test shows nothing"
+        assert run_isolated(_sleeps(5), 0.3) == ([], "timeout")
     finally:
         for pid in hogs:
             os.kill(pid, signal.SIGKILL)
