@@ -27,6 +27,27 @@ def test_draw_frame_draws_three_labelled_axes_along_the_columns():
     assert np.allclose(pos / np.linalg.norm(pos), R[:, 0])
 
 
+def test_a_rotated_frame_side_by_side_needs_a_name():
+    """01's reflection panel had an empty label: its axes read x, y, z beside the world's x, y, z."""
+    with pytest.raises(ValueError, match="has no label"):
+        plot.draw_frames([np.eye(3), np.diag([1.0, 1.0, -1.0])], labels=["", ""])
+
+
+def test_a_reference_frame_is_longer_and_faint():
+    ax = plot.draw_frame(np.eye(3), label="a", reference=True)
+    shaft = np.asarray(ax.collections[0]._segments3d)[0]
+    assert np.isclose(np.abs(shaft).max(), plot.REFERENCE_SCALE)
+    assert ax.collections[0].get_alpha() == plot.REFERENCE_ALPHA
+
+
+def test_the_view_is_kept_where_it_shows_everything_and_turned_where_not():
+    (ax,) = plot.draw_frames([ol.rot_x(np.radians(30))], labels=["b"])
+    assert (ax.elev, ax.azim) == plot.PREFERRED_VIEW
+    (ax,) = plot.draw_frames([ol.rot_z(np.radians(30))], labels=["b"])
+    assert (ax.elev, ax.azim) != plot.PREFERRED_VIEW
+    assert plot._view_margin(ax, ax.get_proj()) >= 1
+
+
 def test_draw_frame_onto_given_axis_and_rejects_batches():
     ax = plot.new_axes()
     assert plot.draw_frame(np.eye(3), ax) is ax
@@ -39,6 +60,9 @@ def test_draw_frame_onto_given_axis_and_rejects_batches():
 def test_draw_frames_side_by_side_and_overlaid():
     axes = plot.draw_frames([np.eye(3), ol.rot_x(1.0)], labels=["a", "b"], titles=["A", "B"])
     assert len(axes) == 2 and axes[1].get_title() == "B"
+    # the world frame is the reference under the rotated frame, not drawn twice under itself
+    assert [t.get_text() for t in axes[0].texts] == ["$x_{a}$", "$y_{a}$", "$z_{a}$"]
+    assert [t.get_text() for t in axes[1].texts] == ["$x$", "$y$", "$z$", "$x_{b}$", "$y_{b}$", "$z_{b}$"]
     (ax,) = plot.draw_frames([np.eye(3), ol.rot_x(1.0)], overlay=True)
     assert len(ax.collections) == 6
 
@@ -52,7 +76,7 @@ def test_draw_point_and_image():
 
 def test_draw_rotation_axis_title_has_the_angle():
     ax = plot.draw_rotation_axis(ol.matrix_from_axis_angle([0, 0, 1], np.pi / 3))
-    assert "60.0 deg" in ax.get_title()
+    assert "60.0°" in ax.get_title()
 
 
 def test_rpy_explorer_static_fallback():
@@ -68,6 +92,11 @@ def test_ned_axes_point_z_down_and_stay_right_handed():
     assert "down" in ax.get_zlabel()
     plain = plot.new_axes()
     assert not plain.zaxis_inverted()
+
+
+def test_alt_text_says_the_view():
+    (ax,) = plot.draw_frames([ol.rot_z(np.radians(30))], labels=["b"])
+    assert f"seen from elevation {ax.elev:.0f}°, azimuth {ax.azim:.0f}°" in plot.alt_text(ax.figure)
 
 
 def _label_boxes(ax):
