@@ -651,9 +651,9 @@ def turnable(picture):
     from IPython.display import display
 
     plt.close(fig)                      # shown here, not again by the inline backend
-    button = widgets.ToggleButton(value=False, description="turn with the mouse", icon="rotate",
+    button = widgets.ToggleButton(value=False, description="turn with the mouse", icon="refresh",
                                   tooltip="Press, then drag the picture to turn it; press again to keep "
-                                          "an image of the view")
+                                          "an image of the view", layout=widgets.Layout(width="auto"))
     display(button)
     handle = display(figure_bundle(fig), raw=True, display_id=True)
 

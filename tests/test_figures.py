@@ -179,30 +179,63 @@ def _is_3d(ax) -> bool:
     return ax.name == "3d"
 
 
-def _notebook_figures():
-    """(notebook, cell number, figure) for every figure a cell of a source notebook leaves,
-    running the notebook's code cells in order in one namespace (as a kernel would)."""
-    found = []
+def _run_cell(source: str, name: str, namespace: dict) -> str:
+    """Run a cell as a kernel would (its last expression's value shown); what it prints and shows."""
+    import ast
+    import contextlib
+    import io
+
+    tree = ast.parse(source)
+    last = tree.body.pop() if tree.body and isinstance(tree.body[-1], ast.Expr) else None
+    out = io.StringIO()
+    with contextlib.redirect_stdout(out):
+        exec(compile(tree, name, "exec"), namespace)
+        if last is not None:
+            value = eval(compile(ast.Expression(last.value), name, "eval"), namespace)
+            if value is not None and not source.rstrip().endswith(";"):
+                print(repr(value))
+    return out.getvalue()
+
+
+def _notebook_runs():
+    """(notebook, cell number, figure) for every figure a cell of a source notebook leaves, and
+    (notebook, cell number, text) for what each cell prints or shows, running the notebook's code
+    cells in order in one namespace (as a kernel would)."""
+    figures, printed = [], []
     for path in sorted(NOTEBOOKS.glob("*.ipynb")):
         nb = nbformat.read(path, as_version=4)
-        namespace: dict = {"display": lambda *objects, **kwargs: None}    # an IPython builtin
+        namespace: dict = {"display": lambda *objects, **kwargs: [print(repr(o)) for o in objects]}
         for k, cell in enumerate(nb.cells):
             if cell.cell_type != "code":
                 continue
             before = set(plt.get_fignums())
-            exec(compile(cell.source, f"{path.stem}[{k}]", "exec"), namespace)
+            printed.append((path.stem, k, _run_cell(cell.source, f"{path.stem}[{k}]", namespace)))
             for num in sorted(set(plt.get_fignums()) - before):
-                found.append((path.stem, k, plt.figure(num)))
-    return found
+                figures.append((path.stem, k, plt.figure(num)))
+    return figures, printed
 
 
 @pytest.fixture(scope="module")
-def notebook_figures():
-    figures = _notebook_figures()
+def notebook_runs():
+    figures, printed = _notebook_runs()
     KEEP.update(fig.number for _, _, fig in figures)
-    yield figures
+    yield figures, printed
     KEEP.clear()
     plt.close("all")
+
+
+@pytest.fixture(scope="module")
+def notebook_figures(notebook_runs):
+    return notebook_runs[0]
+
+
+def test_no_printed_array_shows_minus_zero(notebook_runs):
+    """04's heading printout showed [ 1.  0. -0.]: rounding keeps the sign of -1e-17."""
+    import re
+
+    found = [(nb, k, m.group(0)) for nb, k, text in notebook_runs[1]
+             for m in re.finditer(r"-0\.(?!\d*[1-9])\d*", text)]
+    assert found == []
 
 
 def test_the_notebooks_draw_the_figures_this_test_looks_at(notebook_figures):
