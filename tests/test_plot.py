@@ -126,30 +126,13 @@ def _overlaps(ax):
             if box_a.overlaps(box_b)]
 
 
-ANGLES = [(r, p, y) for r in (0, 20, 90) for p in (0, 10, 45, 90) for y in (0, 45, 90, 180)]
-
-
-@pytest.mark.parametrize("roll, pitch, yaw", ANGLES)
-def test_frame_labels_do_not_overlap_in_the_rpy_picture(roll, pitch, yaw):
-    """World and body frame on one axis, as rpy_explorer draws them (NED), at common angles,
-    including the identity where the two frames coincide."""
-    ax = plot.new_axes(ned=True)
-    plot.draw_frame(np.eye(3), ax, label="w", alpha=0.3)
-    plot.draw_frame(ol.matrix_from_rpy(roll, pitch, yaw, degrees=True), ax, label="b")
-    assert _overlaps(ax) == []
-
-
-@pytest.mark.parametrize("R", [np.eye(3), ol.rot_z(np.pi / 2), ol.rot_x(np.pi / 6), ol.rot_y(np.pi / 6),
-                               ol.rot_z(np.pi / 6), np.diag([1.0, 1.0, -1.0])],
-                         ids=["identity", "z90", "x30", "y30", "z30", "mirror"])
-def test_frame_labels_do_not_overlap_in_the_notebook_panels(R):
-    for ax in plot.draw_frames([R], labels=["b"]):
-        assert _overlaps(ax) == []
+# The labels and arrows of the roll-pitch-yaw picture at 48 combinations and of every notebook
+# figure: tests/test_figures.py, on the figures as the explorer and the notebooks draw them.
 
 
 def test_point_label_does_not_sit_on_a_frame_label():
     """Notebook 03: p at x^a = (0, 1, 0) between frame a and frame b = Rz(90) a."""
-    ax = plot.draw_frame(np.eye(3), label="a", alpha=0.4)
+    ax = plot.draw_frame(np.eye(3), label="a", reference=True)
     plot.draw_frame(ol.rot_z(np.pi / 2), ax, label="b")
     plot.draw_point([0.0, 1.0, 0.0], ax, label="p")
     assert _overlaps(ax) == []
