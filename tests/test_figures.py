@@ -79,9 +79,11 @@ def _gap(p, d, q, e):
     return min(to_segment(p, q, e), to_segment(p + d, q, e), to_segment(q, p, d), to_segment(q + e, p, d))
 
 
-def arrow_problems(ax) -> list[str]:
-    """What hides an arrow in ``ax`` as drawn: too short on the screen, or on top of another."""
-    ax.figure.canvas.draw()
+def arrow_problems(ax, drawn: bool = False) -> list[str]:
+    """What hides an arrow in ``ax`` as drawn (``drawn``: the figure was just drawn, as it is):
+    too short on the screen, or on top of another."""
+    if not drawn:
+        ax.figure.canvas.draw()
     arrows = drawn_arrows(ax)
     problems = []
     starts = np.array([a[0] for a in arrows])
@@ -309,8 +311,8 @@ ANGLES = [(r, p, y) for r in (0, 20, 90) for p in (0, 10, 45, 90) for y in (0, 4
 @pytest.mark.parametrize("roll, pitch, yaw", ANGLES)
 def test_every_arrow_of_the_rpy_picture_is_visible(roll, pitch, yaw):
     (ax,) = plot.rpy_picture(roll, pitch, yaw).axes
-    assert arrow_problems(ax) == []
-    assert label_problems(ax) == []
+    assert label_problems(ax) == []               # draws the figure
+    assert arrow_problems(ax, drawn=True) == []
 
 
 # ---------------------------------------------------------------------------------------------
