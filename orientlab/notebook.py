@@ -6,6 +6,8 @@ sets readable numpy printing and sympy's LaTeX output, and provides :func:`revea
 a worked result only once the exercise it answers is correct.
 """
 
+import html
+
 import numpy as np
 import sympy as sp
 
@@ -22,6 +24,7 @@ class _Hidden:
     """What :func:`reveal` shows before the exercise is solved."""
 
     def __init__(self, exercise_id, variable):
+        self.exercise_id, self.variable = exercise_id, variable
         self.text = (f"(Shown once `{variable}` is correct: run the check cell of {exercise_id} "
                      "above until it says Correct.)")
 
@@ -29,7 +32,10 @@ class _Hidden:
         return self.text
 
     def _repr_html_(self):
-        return f"<p style='font-style:italic'>{self.text}</p>"
+        """The note as the notebook shows code: names in <code>, no literal backticks."""
+        variable, exercise = html.escape(self.variable), html.escape(self.exercise_id)
+        return (f"<p style='font-style:italic'>(Shown once <code>{variable}</code> is correct: run "
+                f"the check cell of <code>{exercise}</code> above until it says Correct.)</p>")
 
 
 def reveal(exercise_id: str, answer, *shown):

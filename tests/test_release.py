@@ -135,4 +135,6 @@ def test_reveal_shows_only_a_solved_answer():
     assert reveal("principal.rot_x", S.rot_x(), "shown") == "shown"
     hidden = reveal("principal.rot_x", ..., "shown")
     assert "Shown once `R_x` is correct" in repr(hidden)
+    shown = hidden._repr_html_()                 # what JupyterLab renders: code, not backticks
+    assert "<code>R_x</code>" in shown and "`" not in shown
     assert reveal("principal.rot_x", S.rot_x().T, "a", "b") != ("a", "b")
