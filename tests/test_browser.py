@@ -151,6 +151,13 @@ PANEL = "window.jupyterapp.shell.currentWidget"
 CURRENT = "[data-orientlab-current]"
 
 
+def shut_down_kernels(lab) -> None:
+    """Shut down every kernel of the JupyterLab server ``lab`` (its REST API), as closing it would."""
+    for kernel in json.load(urllib.request.urlopen(f"{lab.base}/api/kernels?token={lab.token}")):
+        urllib.request.urlopen(urllib.request.Request(
+            f"{lab.base}/api/kernels/{kernel['id']}?token={lab.token}", method="DELETE"))
+
+
 def _open(browser, lab: Lab, name: str):
     log("open", lab.folder.name, name)
     page = browser.new_page(viewport={"width": 1280, "height": 900})
@@ -382,9 +389,7 @@ def test_the_sliders_redraw_and_a_saved_notebook_keeps_its_picture(browser, prac
             assert not errors, errors
         finally:
             page.close()
-        for kernel in json.load(urllib.request.urlopen(f"{lab.base}/api/kernels?token={lab.token}")):
-            urllib.request.urlopen(urllib.request.Request(
-                f"{lab.base}/api/kernels/{kernel['id']}?token={lab.token}", method="DELETE"))
+        shut_down_kernels(lab)
         log("  kernels shut down; reopen", name)
         page, errors = _open(browser, lab, name)
         try:

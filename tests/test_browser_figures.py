@@ -12,13 +12,22 @@ Uses the JupyterLab and Chromium helpers of tests/test_browser.py; one JupyterLa
 from __future__ import annotations
 
 import io
-import json
 import re
 import shutil
-import urllib.request
 
 import pytest
-from test_browser import ROOT, SHOTS, Lab, _notebook, _open, _run_all, browser, log, watchdog  # noqa: F401
+from test_browser import (  # noqa: F401
+    ROOT,
+    SHOTS,
+    Lab,
+    _notebook,
+    _open,
+    _run_all,
+    browser,
+    log,
+    shut_down_kernels,
+    watchdog,
+)
 
 Image = pytest.importorskip("PIL.Image")
 ImageChops = pytest.importorskip("PIL.ImageChops")
@@ -92,9 +101,7 @@ def test_a_drag_turns_the_picture_and_the_saved_notebook_keeps_it(browser, tmp_p
             assert not errors, errors
         finally:
             page.close()
-        for kernel in json.load(urllib.request.urlopen(f"{lab.base}/api/kernels?token={lab.token}")):
-            urllib.request.urlopen(urllib.request.Request(
-                f"{lab.base}/api/kernels/{kernel['id']}?token={lab.token}", method="DELETE"))
+        shut_down_kernels(lab)
         log("  kernels shut down; reopen", NAME)
         page, errors = _open(browser, lab, NAME)
         try:

@@ -147,6 +147,20 @@ def test_a_student_who_kills_or_stops_the_parent_loses_nothing_else(graded, stud
     assert _full(scores, "honest", NB) and _full(scores, "honest", POINT)
 
 
+def _grade_the_solution(tmp_path) -> dict:
+    """Notebook 02's own solution graded by ``orientlab grade`` (one job, sandboxed): exercise ->
+    (submission status, reason, score)."""
+    (tmp_path / "subs" / "ann").mkdir(parents=True)
+    nbformat.write(source(NB), tmp_path / "subs" / "ann" / f"{NB}.ipynb")
+    grade.main(submissions=str(tmp_path / "subs"), db=str(tmp_path / "g.sqlite"),
+               csv=str(tmp_path / "g.csv"), feedback=None, jobs=1, cell_timeout=LOOP_TIMEOUT, timeout=120,
+               secret=str(tmp_path / "k"), only=[NB])
+    rows = sqlite3.connect(tmp_path / "g.sqlite").execute(
+        "SELECT s.status, s.reason, r.exercise, r.score FROM results r"
+        " JOIN submissions s ON s.id = r.submission_id")
+    return {ex: (status, reason, score) for status, reason, ex, score in rows}
+
+
 def test_a_forked_kernel_that_dies_before_answering_costs_nothing(monkeypatch, tmp_path):
     """A kernel forked by the parent that dies before it answers (no student code has run: never
     the student's doing, as under memory or process pressure) is not charged: the parent is given
@@ -171,16 +185,8 @@ def test_a_forked_kernel_that_dies_before_answering_costs_nothing(monkeypatch, t
         return sessions[-1]
 
     monkeypatch.setattr(kernel, "_forked_session", recorded)
-    (tmp_path / "subs" / "ann").mkdir(parents=True)
-    nbformat.write(source(NB), tmp_path / "subs" / "ann" / f"{NB}.ipynb")
-    grade.main(submissions=str(tmp_path / "subs"), db=str(tmp_path / "g.sqlite"),
-               csv=str(tmp_path / "g.csv"), feedback=None, jobs=1, cell_timeout=LOOP_TIMEOUT, timeout=120,
-               secret=str(tmp_path / "k"), only=[NB])
+    got = _grade_the_solution(tmp_path)
     assert sessions == [None]                       # the forked kernel died, and was given up
-    rows = sqlite3.connect(tmp_path / "g.sqlite").execute(
-        "SELECT s.status, s.reason, r.exercise, r.score FROM results r"
-        " JOIN submissions s ON s.id = r.submission_id")
-    got = {ex: (status, reason, score) for status, reason, ex, score in rows}
     assert got == {e.id: ("graded", "", e.points) for e in REGISTRY.values() if e.notebook == NB}
 
 
@@ -193,13 +199,6 @@ def test_a_long_tmpdir_still_grades(monkeypatch, tmp_path):
     long.mkdir(parents=True)
     monkeypatch.setenv("TMPDIR", str(long))
     monkeypatch.setattr(tempfile, "tempdir", None)
-    (tmp_path / "subs" / "ann").mkdir(parents=True)
-    nbformat.write(source(NB), tmp_path / "subs" / "ann" / f"{NB}.ipynb")
-    grade.main(submissions=str(tmp_path / "subs"), db=str(tmp_path / "g.sqlite"),
-               csv=str(tmp_path / "g.csv"), feedback=None, jobs=1, cell_timeout=LOOP_TIMEOUT, timeout=120,
-               secret=str(tmp_path / "k"), only=[NB])
-    rows = sqlite3.connect(tmp_path / "g.sqlite").execute(
-        "SELECT s.reason, r.exercise, r.score FROM results r JOIN submissions s ON s.id = r.submission_id")
-    assert {ex: (reason, score) for reason, ex, score in rows} == {
-        e.id: ("", e.points) for e in REGISTRY.values() if e.notebook == NB}
+    assert _grade_the_solution(tmp_path) == {
+        e.id: ("graded", "", e.points) for e in REGISTRY.values() if e.notebook == NB}
     assert not list(long.iterdir()), "the grader left scratch folders behind"

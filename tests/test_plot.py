@@ -5,6 +5,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
+from test_figures import label_boxes  # noqa: E402
 
 import orientlab as ol  # noqa: E402
 from orientlab import plot  # noqa: E402
@@ -99,29 +100,8 @@ def test_alt_text_says_the_view():
     assert f"seen from elevation {ax.elev:.0f}°, azimuth {ax.azim:.0f}°" in plot.alt_text(ax.figure)
 
 
-def _label_boxes(ax):
-    """The drawn labels' boxes in pixels, measured from the rendered figure: each 3D label at the
-    point Text3D.draw projects it to."""
-    import matplotlib.text as mtext
-    from mpl_toolkits.mplot3d import proj3d
-
-    fig = ax.figure
-    fig.canvas.draw()
-    renderer = fig.canvas.get_renderer()
-    boxes = []
-    for t in ax.texts:
-        x, y, _ = proj3d.proj_transform(*t.get_position_3d(), ax.M)
-        saved = t._x, t._y
-        t._x, t._y = x, y
-        try:
-            boxes.append((t.get_text(), mtext.Text.get_window_extent(t, renderer)))
-        finally:
-            t._x, t._y = saved
-    return boxes
-
-
 def _overlaps(ax):
-    boxes = _label_boxes(ax)
+    boxes = label_boxes(ax)
     return [(a, b) for i, (a, box_a) in enumerate(boxes) for b, box_b in boxes[i + 1:]
             if box_a.overlaps(box_b)]
 
