@@ -1,7 +1,7 @@
 # orientlab: two commands do all the set-up on a machine that has only Python 3.
 #   make lab    create .venv if needed and open the workbook in JupyterLab
 #   make test   create .venv if needed, lint, run every test and execute every notebook
-#   make release / make grade SUBMISSIONS=folder   the instructor tools (see README)
+#   make release / make grade SUBMISSIONS=folder   the instructor tools (see docs/instructors.md)
 PYTHON ?= python3
 VENV   := .venv
 BIN    := $(VENV)/bin

@@ -245,7 +245,8 @@ def test_a_hog_beside_an_honest_student_costs_the_honest_student_nothing(hostile
     """Held by the one-CPU quota of each kernel's control group (and, where the kernel has it, by
     autogroup scheduling of each sandbox's session); the quota is measured on its own below."""
     if any("CPU" in why for why in cgroup.unbounded(2048)):
-        pytest.skip("no writable cpu control group here: a kernel's CPU share is not bounded (README)")
+        pytest.skip("no writable cpu control group here: a kernel's CPU share is not bounded "
+                    "(docs/threat-model.md)")
     s = hostile["scores"]
     for student in ("honest", "copy-a", "copy-b", "comms", "x-fb a"):
         assert all(s[(student, f"principal.rot_{a}")] == 1 for a in "xy"), _review(hostile, student)
@@ -254,7 +255,8 @@ def test_a_hog_beside_an_honest_student_costs_the_honest_student_nothing(hostile
 
 def test_a_kernels_processes_together_get_at_most_one_cpu(tmp_path):
     if any("CPU" in why for why in cgroup.unbounded(2048)):
-        pytest.skip("no writable cpu control group here: a kernel's CPU share is not bounded (README)")
+        pytest.skip("no writable cpu control group here: a kernel's CPU share is not bounded "
+                    "(docs/threat-model.md)")
     _put(tmp_path / "s", "quota", NB, attack(QUOTA))
     grade.main(submissions=str(tmp_path / "s"), db=str(tmp_path / "g.sqlite"), csv=str(tmp_path / "g.csv"),
                feedback=None, only=[NB], secret=str(tmp_path / "k"))
@@ -271,7 +273,8 @@ def test_comm_floods_and_malformed_messages_cost_only_their_notebook(hostile):
 
 def test_dev_shm_is_private_and_small(hostile):
     if "--size" not in options(bwrap()):
-        pytest.skip("this bubblewrap has no --size: /dev/shm is private but not size-limited (README)")
+        pytest.skip("this bubblewrap has no --size: /dev/shm is private but not size-limited "
+                    "(docs/threat-model.md)")
     assert hostile["scores"][("shm", "principal.rot_y")] == 1, _review(hostile, "shm")
 
 

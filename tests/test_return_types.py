@@ -1,4 +1,4 @@
-"""The rule for scalar results (README, Conventions): one rotation in, a Python float out,
+"""The rule for scalar results (docs/developers.md, Conventions): one rotation in, a Python float out,
 whatever container the rotation came in; a batch in, an ndarray of the batch's shape out."""
 
 import numpy as np

@@ -151,7 +151,8 @@ def _memory_cgroup() -> bool:
                                      "terminal", "connfiles", "memsplit"])
 def test_the_sandbox_blocks_the_attack(hostile, student):
     if student == "memsplit" and not _memory_cgroup():
-        pytest.skip("no writable memory cgroup here: only the per-process RLIMIT_AS holds (README)")
+        pytest.skip("no writable memory cgroup here: only the per-process RLIMIT_AS holds "
+                    "(docs/threat-model.md)")
     assert hostile["scores"][(student, "principal.rot_x")] == 1      # graded as usual before it
     assert hostile["scores"][(student, "principal.rot_y")] == 1, hostile["status"][student]
 

@@ -7,7 +7,7 @@ An exercise's answer is one of three kinds (``Exercise.kind``):
 * ``"function"``: a function the checker calls on its test inputs.
 
 Values and function results are read as one of the *outputs* below, each owning its shape,
-its reading (what a student may return), its equivalence and its tolerance.  The README's
+its reading (what a student may return), its equivalence and its tolerance.  docs/checker.md's
 "Answer kinds and tolerances" table is this module in words.
 
 ========== =============== ============================================= ===========

@@ -8,7 +8,7 @@ pids and memory controllers do; the cpu controller keeps a kernel's many busy pr
 starving the kernel of another student beside it (``--jobs 2``).  cgroup v2 (``pids.max``,
 ``memory.max``, ``cpu.max``) and cgroup v1 (``pids.max``, ``memory.limit_in_bytes``,
 ``cpu.cfs_quota_us``) are both used where writable; where neither is, the per-process limits are
-all that hold (README, threat model).  Groups a killed run left behind are removed by the next
+all that hold (docs/threat-model.md).  Groups a killed run left behind are removed by the next
 (:func:`remove_stale`).
 """
 

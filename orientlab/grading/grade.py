@@ -305,7 +305,7 @@ def _sandbox_check(sandbox: bool, run_as: int | None = None) -> None:
         return
     if not sandbox:
         print("orientlab grade: --no-sandbox: the kernels run as you, with your files and the "
-              "network; a submission can read, change or delete anything you can (README, threat model)",
+              "network; a submission can read, change or delete anything you can (docs/threat-model.md)",
               file=sys.stderr)
         return
     if bwrap() is None:
@@ -333,7 +333,7 @@ def main(*, submissions, options: GradeOptions | None = None, progress_stream=No
     if opts.sandbox or opts.run_as is not None:
         for why in cgroup.unbounded(int(opts.memory or 0)):
             print(f"orientlab grade: no control group can be made here, so nothing bounds {why} "
-                  "(README, threat model)", file=sys.stderr)
+                  "(docs/threat-model.md)", file=sys.stderr)
     outputs = [(Path(opts.db), "gradebook"), (Path(opts.csv), "CSV")]
     if opts.gradescope:
         outputs.append((Path(opts.gradescope), "Gradescope results"))

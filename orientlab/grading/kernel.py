@@ -1,6 +1,6 @@
 """Run one submitted notebook in a fresh, limited kernel and pull its answers out as data.
 
-The trust boundary (README, "Grading: the threat model"): the student's code runs only in
+The trust boundary (docs/threat-model.md): the student's code runs only in
 its kernel, started for this one notebook in a scratch copy of the student's folder, with a
 per-cell timeout, a per-notebook timeout and a memory limit set on the kernel process.
 Stored outputs are discarded before execution and outputs printed while running are

@@ -24,7 +24,7 @@ What the kernel gets:
 
 Memory, processes and CPU of all the sandbox's processes together are limited by its control
 group where the grader may create one (:mod:`orientlab.grading.cgroup`); elsewhere only per
-process (README, threat model).
+process (docs/threat-model.md).
 """
 
 from __future__ import annotations
