@@ -1,12 +1,15 @@
 """The CLI is a thin layer: flags reach the right keyword arguments; errors exit 2 with a message."""
 
+import argparse
+import os
 import subprocess
 import sys
+from dataclasses import fields
 
 import pytest
 
 from orientlab.grading import cli, grade, release
-from orientlab.grading.options import DEFAULTS
+from orientlab.grading.options import DEFAULTS, GradeOptions, help_text
 
 
 def test_grade_flags_reach_main(monkeypatch):
@@ -89,3 +92,24 @@ def test_help_says_what_it_does(command):
              "gradescope": ["setup.sh", "run_autograder", "results.json", "secret"]}[command]
     for w in words:
         assert w in out
+
+
+def _grade_parser() -> argparse.ArgumentParser:
+    sub = next(a for a in cli.build_parser()._actions if isinstance(a, argparse._SubParsersAction))
+    return sub.choices["grade"]
+
+
+def test_every_grade_option_is_a_field_with_its_help_and_every_field_an_option():
+    """The help is written once, on the field: the grade command's options are the fields."""
+    options = {a.dest: a for a in _grade_parser()._actions if a.option_strings and a.dest != "help"}
+    assert set(options) == {f.name for f in fields(GradeOptions)}
+    for f in fields(GradeOptions):
+        assert options[f.name].help == help_text(f) and f.metadata["help"]
+        assert options[f.name].default == f.default
+    out = subprocess.run([sys.executable, "-m", "orientlab", "grade", "--help"], capture_output=True,
+                         text=True, check=True, env={**os.environ, "COLUMNS": "1000"}).stdout
+    shown = " ".join(out.split())
+    for f in fields(GradeOptions):
+        a = options[f.name]
+        flag = " ".join([a.option_strings[0], *([a.metavar or f.name.upper()] if a.nargs != 0 else [])])
+        assert f"{flag} {help_text(f)}" in shown

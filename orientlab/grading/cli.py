@@ -5,10 +5,11 @@ from __future__ import annotations
 
 import argparse
 import sys
+from dataclasses import fields
 from pathlib import Path
 
 from . import grade, gradescope, release, report
-from .options import DEFAULTS, GradingError
+from .options import DEFAULTS, GradeOptions, GradingError, help_text, notebook_list
 
 GRADE_HELP = """\
 Grade SUBMISSIONS/<student>/<notebook>.ipynb (notebook names as released).
@@ -59,20 +60,29 @@ same as in your local grading. The zip holds the secret: upload it to Gradescope
 """
 
 
-def _notebook_list(text: str) -> list[str]:
-    return [n.strip().removesuffix(".ipynb") for n in text.split(",") if n.strip()]
+def add_option(parser, f) -> None:
+    """The command-line option of the GradeOptions field ``f``, from what the field says of it
+    (:func:`options.option`): flag, help, metavar, parser; its default is the field's."""
+    meta = f.metadata
+    if isinstance(f.default, bool):           # a switch: --force sets it, --no-sandbox clears it
+        flag = meta["flag"] or ("--no-" if f.default else "--") + f.name.replace("_", "-")
+        parser.add_argument(flag, dest=f.name, action="store_false" if f.default else "store_true",
+                            help=help_text(f))
+        return
+    parser.add_argument(meta["flag"] or "--" + f.name.replace("_", "-"), dest=f.name,
+                        type=meta["parse"] or type(f.default), default=f.default,
+                        metavar=meta["metavar"], help=help_text(f))
 
 
-def _kernel_limits(parser) -> None:
-    """--cell-timeout, --timeout and --memory: the limits of each grading kernel."""
-    d = DEFAULTS
-    parser.add_argument("--cell-timeout", type=float, default=d["cell_timeout"], metavar="S",
-                        help=f"seconds per cell (default: {d['cell_timeout']:g})")
-    parser.add_argument("--timeout", type=float, default=d["timeout"], metavar="S",
-                        help=f"seconds per notebook (default: {d['timeout']:g})")
-    parser.add_argument("--memory", type=int, default=d["memory"], metavar="MB",
-                        help=f"memory limit of each kernel in MB, sandboxed with the parent it is "
-                             f"forked from (default: {d['memory']}; 0 = none)")
+def add_grade_options(parser, names=None) -> None:
+    """The options of every GradeOptions field (or of those in ``names``), in the fields' order."""
+    for f in fields(GradeOptions):
+        if names is None or f.name in names:
+            add_option(parser, f)
+
+
+#: The limits of each grading kernel (``orientlab gradescope`` takes them too).
+KERNEL_LIMITS = ("cell_timeout", "timeout", "memory")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -90,28 +100,7 @@ def build_parser() -> argparse.ArgumentParser:
     g = sub.add_parser("grade", help="grade a folder of submissions", description=GRADE_HELP,
                        formatter_class=argparse.RawDescriptionHelpFormatter)
     g.add_argument("submissions", metavar="SUBMISSIONS", help="folder with one sub-folder per student")
-    g.add_argument("--db", default=d["db"], help=f"SQLite gradebook (default: {d['db']})")
-    g.add_argument("--csv", default=d["csv"], help=f"CSV export (default: {d['csv']})")
-    g.add_argument("--feedback", default=d["feedback"],
-                   help=f"folder for per-student feedback (default: {d['feedback']})")
-    g.add_argument("--gradescope", default=d["gradescope"], metavar="RESULTS_JSON",
-                   help="also write Gradescope's results.json here")
-    g.add_argument("--jobs", type=int, default=d["jobs"], help=f"parallel workers (default: {d['jobs']})")
-    _kernel_limits(g)
-    g.add_argument("--force", action="store_true", help="re-grade submissions whose hash is unchanged")
-    g.add_argument("--no-sandbox", dest="sandbox", action="store_false",
-                   help="run the kernels without bubblewrap (they then run as you, with your files "
-                        "and the network: only for trusted notebooks)")
-    g.add_argument("--run-as", dest="run_as", type=int, default=d["run_as"], metavar="UID",
-                   help="with --no-sandbox, as root: run every kernel as this unprivileged uid (e.g. "
-                        "65534), killing all its processes after each notebook; needs --jobs 1 and "
-                        "a uid nothing else on the machine uses")
-    g.add_argument("--secret", default=d["secret"], metavar="FILE",
-                   help=f"course secret, the seed of the hidden grading inputs; made if missing "
-                        f"(default: {d['secret']}; keep it, never publish it)")
-    g.add_argument("--notebooks", dest="only", type=_notebook_list, default=d["only"], metavar="A,B",
-                   help="grade only these notebooks (comma-separated names, e.g. 02-principal-rotations;"
-                        " default: every notebook with exercises)")
+    add_grade_options(g)
 
     p = sub.add_parser("report", help="what the class got wrong (HTML, PNG, Markdown)",
                        description=REPORT_HELP, formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -136,12 +125,12 @@ def build_parser() -> argparse.ArgumentParser:
                    help=f"the zip to write (default: {gradescope.DEFAULT_OUT})")
     z.add_argument("--secret", default=d["secret"], metavar="FILE",
                    help=f"course secret to include (default: {d['secret']}; made if missing)")
-    z.add_argument("--notebooks", type=_notebook_list, default=None, metavar="A,B",
+    z.add_argument("--notebooks", type=notebook_list, default=None, metavar="A,B",
                    help="the notebooks this Gradescope assignment grades (default: all)")
     z.add_argument("--deadline", type=float, default=gradescope.DEADLINE, metavar="SECONDS",
                    help=f"seconds the whole autograder may take, split over the notebooks (default: "
                         f"{gradescope.DEADLINE:g}, under Gradescope's 10-minute limit)")
-    _kernel_limits(z)
+    add_grade_options(z, KERNEL_LIMITS)
     return parser
 
 
@@ -166,11 +155,8 @@ def main(argv=None) -> int:
             print(f"wrote {out}: upload it as the assignment's autograder on Gradescope "
                   "(Configure Autograder > Zip file upload); it holds the course secret")
         else:
-            summary = grade.main(submissions=args.submissions, db=args.db, csv=args.csv,
-                                 feedback=args.feedback, gradescope=args.gradescope, jobs=args.jobs,
-                                 cell_timeout=args.cell_timeout, timeout=args.timeout,
-                                 memory=args.memory, force=args.force, secret=args.secret,
-                                 sandbox=args.sandbox, only=args.only, run_as=args.run_as)
+            summary = grade.main(submissions=args.submissions,
+                                 **{f.name: getattr(args, f.name) for f in fields(GradeOptions)})
             print(f"graded {summary['graded']} notebooks ({summary['skipped']} unchanged, skipped; "
                   f"{summary['problems']} with problems; {summary.get('review', 0)} flagged for "
                   f"review, see the CSV's review column); gradebook {args.db}, CSV {args.csv}")

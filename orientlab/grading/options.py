@@ -1,14 +1,15 @@
 """The options of ``orientlab grade``, spelled once.
 
-:class:`GradeOptions` holds every option with its default; the command line's defaults, the
-library's (:func:`orientlab.grading.grade.main`) and the help text's are read from it, and
+:class:`GradeOptions` holds every option with its default and its help (:func:`option`); the
+command line (:func:`orientlab.grading.cli.add_grade_options`: its flags, defaults and help) and the
+library's defaults (:func:`orientlab.grading.grade.main`) are read from it, and
 :meth:`GradeOptions.check` is the one place that says what a bad value is.  A worker gets only
 :class:`RunOptions`: what it needs to run and judge one notebook.
 """
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, fields, replace
+from dataclasses import asdict, dataclass, field, fields, replace
 
 from .secret import DEFAULT_SECRET
 
@@ -29,22 +30,54 @@ class RunOptions:
     run_as: int | None = None
 
 
+def notebook_list(text: str) -> list[str]:
+    """Notebook names from the command line: comma-separated, ``.ipynb`` optional."""
+    return [n.strip().removesuffix(".ipynb") for n in text.split(",") if n.strip()]
+
+
+def option(default, help: str, *, flag: str | None = None, metavar: str | None = None, parse=None):
+    """A :class:`GradeOptions` field and its command-line option, described once.
+
+    ``help`` is the option's help text (``{default}`` in it stands for the default); ``flag`` the
+    option (by default ``--`` and the field's name with dashes; a boolean that is on by default is
+    turned off by ``--no-`` and its name); ``parse`` turns the text given into the value (by
+    default the default's type; needed when the default is None)."""
+    return field(default=default, metadata={"help": help, "flag": flag, "metavar": metavar,
+                                            "parse": parse})
+
+
+def help_text(f) -> str:
+    """The help of the command-line option of the GradeOptions field ``f``."""
+    return f.metadata["help"].format(default=f.default)
+
+
 @dataclass(frozen=True)
 class GradeOptions:
-    db: str = "gradebook.sqlite"           # the SQLite gradebook
-    csv: str = "grades.csv"                # the CSV export
-    feedback: str | None = "feedback"      # folder of per-student Markdown feedback (None: none)
-    gradescope: str | None = None          # Gradescope's results.json (None: none)
-    jobs: int = 1                          # parallel workers
-    cell_timeout: float = 60.0             # seconds per cell
-    timeout: float = 600.0                 # seconds per notebook, all its re-runs together
-    memory: int = 2048                     # MB per kernel, all its processes (sandboxed: with the
-                                           # pre-imported parent it forks from; 0: no limit)
-    force: bool = False                    # re-grade unchanged submissions
-    secret: str = DEFAULT_SECRET           # the course secret's file (made if missing)
-    sandbox: bool = True                   # every kernel in bubblewrap
-    only: tuple | None = None              # grade only these notebooks (None: all)
-    run_as: int | None = None              # no sandbox: run kernels as this uid (Gradescope, as root)
+    db: str = option("gradebook.sqlite", "SQLite gradebook (default: {default})")
+    csv: str = option("grades.csv", "CSV export (default: {default})")
+    # None (only from Python): no feedback files
+    feedback: str | None = option("feedback", "folder for per-student feedback (default: {default})")
+    gradescope: str | None = option(None, "also write Gradescope's results.json here",
+                                    metavar="RESULTS_JSON", parse=str)
+    jobs: int = option(1, "parallel workers (default: {default})")
+    cell_timeout: float = option(60.0, "seconds per cell (default: {default:g})", metavar="S")
+    # all the notebook's re-runs together
+    timeout: float = option(600.0, "seconds per notebook (default: {default:g})", metavar="S")
+    # all the kernel's processes, sandboxed with the pre-imported parent it forks from
+    memory: int = option(2048, "memory limit of each kernel in MB, sandboxed with the parent it is "
+                         "forked from (default: {default}; 0 = none)", metavar="MB")
+    force: bool = option(False, "re-grade submissions whose hash is unchanged")
+    secret: str = option(DEFAULT_SECRET, "course secret, the seed of the hidden grading inputs; made if "
+                         "missing (default: {default}; keep it, never publish it)", metavar="FILE")
+    sandbox: bool = option(True, "run the kernels without bubblewrap (they then run as you, with your "
+                           "files and the network: only for trusted notebooks)")
+    only: tuple | None = option(None, "grade only these notebooks (comma-separated names, e.g. "
+                                "02-principal-rotations; default: every notebook with exercises)",
+                                flag="--notebooks", metavar="A,B", parse=notebook_list)
+    run_as: int | None = option(None, "with --no-sandbox, as root: run every kernel as this unprivileged "
+                                "uid (e.g. 65534), killing all its processes after each notebook; needs "
+                                "--jobs 1 and a uid nothing else on the machine uses", metavar="UID",
+                                parse=int)
 
     def but(self, **options) -> GradeOptions:
         """These options with some changed by keyword; GradingError for a name that is not one."""
