@@ -600,3 +600,34 @@ def test_anonymous_report_without_the_secret_says_what_it_needs(tmp_path):
 def test_plural_says_1_point_and_2_points():
     assert [report.plural(k, "point") for k in (0, 1, 2, 0.5)] == ["0 points", "1 point", "2 points",
                                                                     "0.5 points"]
+
+
+def test_every_value_in_the_page_is_escaped_unless_it_is_markup(tmp_path):
+    """The page is rendered from templates that escape every value: a student's name and a reason
+    to review that quote HTML, and a name that closes an attribute, stay text everywhere."""
+    assert report.render("<p title='$t'>$x $y</p>", t="a'b", x="<b>", y=report.Markup("<i>y</i>")) == \
+        "<p title='a&#x27;b'>&lt;b&gt; <i>y</i></p>"
+    conn = gradebook.connect(tmp_path / "g.sqlite")
+    evil = "<script>alert(1)</script>"
+    quote = "x' onmouseover='alert(2)"
+    for who in (evil, quote):
+        _record(conn, who, "02-principal-rotations", [_r("principal.rot_x", "incorrect", "transpose")],
+                reason=f"review: the same cells as {evil!r}")
+    counts = report.count(conn)
+    conn.close()
+
+    class Tags(HTMLParser):
+        def __init__(self, page):
+            super().__init__()
+            self.tags = []
+            self.feed(page)
+
+        def handle_starttag(self, tag, attrs):
+            self.tags.append((tag, dict(attrs)))
+
+    for page in (report.html_page(counts, {}), report.html_page(counts, {}, None, (counts, (evil, quote)))):
+        tags = Tags(page).tags
+        assert [t for t, _ in tags].count("script") == 1            # the page's own sorting script
+        assert not [a for _, attrs in tags for a in attrs if a.startswith("on")]
+        assert {a["data-student"] for t, a in tags if "data-student" in a} == {evil, quote}
+        assert page.count(html.escape(evil)) >= 6       # student table, paper list, invitations, review

@@ -37,6 +37,7 @@ import textwrap
 from collections import Counter, defaultdict
 from dataclasses import dataclass, field
 from pathlib import Path
+from string import Template
 
 from ..checker.exercises import REGISTRY
 from ..checker.exercises.base import UNNAMED, diagnoses_named
@@ -389,7 +390,7 @@ def figures(counts: ClassCounts) -> dict[str, tuple[bytes, str]]:
     return out
 
 
-# --- the page ----------------------------------------------------------------------------------
+# --- the page: templates (string.Template) that escape every value unless it is Markup ---------
 
 CSS = """
 *,*::before,*::after{box-sizing:border-box}html{-webkit-text-size-adjust:100%}
@@ -464,151 +465,193 @@ document.querySelectorAll("table.sortable").forEach(function (table) {
 """
 
 
-def _e(text) -> str:
-    return html.escape(printable(text, 2000))
+class Markup(str):
+    """HTML already made (a rendered fragment, the page's CSS and script): a template puts it in as
+    it is; every other value is escaped."""
 
 
-def _ex(exercise_id: str) -> str:
+def escape(value) -> Markup:
+    """A value as HTML text: printable, on one line, at most 2000 characters, escaped (Markup as
+    it is)."""
+    return value if isinstance(value, Markup) else Markup(html.escape(printable(value, 2000)))
+
+
+def render(template: str, **values) -> Markup:
+    """``template`` (:class:`string.Template`: ``$name``) with every value escaped but Markup."""
+    return Markup(Template(template).substitute({k: escape(v) for k, v in values.items()}))
+
+
+def join(fragments, sep: str = "") -> Markup:
+    """The fragments, each escaped but Markup, with the HTML ``sep`` between them."""
+    return Markup(sep.join(escape(f) for f in fragments))
+
+
+# The page's templates (``string.Template``; every value is escaped unless it is Markup).
+PAGE = """<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'>\
+<meta name='viewport' content='width=device-width, initial-scale=1'>\
+<title>orientlab report: what the class got wrong</title><style>$css</style></head><body>
+<h1>What the class got wrong</h1>
+<p>$students, $exercises ($notebooks; $points). Each mistake is the one the checker named for that \
+answer; its explanations are what the students were told.</p>
+$sections
+<script>$script</script></body></html>"""
+TABLE = ("<div class='scroll'><table class='$cls'><thead><tr>$head</tr></thead><tbody>$rows</tbody>"
+         "</table></div>")
+FIGURE = "<figure><img src='data:image/png;base64,$data' alt='$alt'></figure>"
+SECTION = "<section><h2 id='$id'>$title</h2>$body</section>"
+HABITS_INTRO = ("<p>A student who makes one mistake in three exercises counts once: these are the habits "
+                "to re-explain.</p>")
+EXERCISE = ("<h3 id='$id'>$ex: <code>$variable</code>, $points <span class='muted'>($where)</span></h3>"
+            "<p>$shares.<br>Scores: $scores.</p>$mistakes")
+STOPPED_INTRO = ("<p>Per notebook, the first exercise each student did not attempt, in the order of the "
+                 "notebook.</p>")
+STUDENTS = ("<p class='screen-only'>Each exercise's status and, when wrong, the mistake. Click a heading "
+            "to sort by it.</p><p class='print-only'>Each student's total and every exercise not correct."
+            "</p><div class='scroll student-table'><table class='students sortable'><thead><tr>"
+            "<th scope='col'><button type='button'>student</button></th><th scope='col' "
+            "data-type='number'><button type='button'>total<br>(of $maximum)</button></th>$heads</tr>"
+            "</thead><tbody>$rows</tbody></table></div><ul class='by-student print-only'>$on_paper</ul>")
+STUDENT_HEAD = "<th scope='col' data-exercise='$id'><button type='button'>$ex</button></th>"
+STUDENT_ROW = "<tr><th scope='row'>$student</th><td class='n'>$total</td>$cells</tr>"
+STUDENT_CELL = "<td class='$status' data-sort='$rank $text'>$text</td>"
+ON_PAPER = "<li data-student='$student'><b>$student</b>, $total of $points: $missed</li>"
+INVITATIONS_INTRO = "<p>Per mistake, the students who made it in any exercise.</p>"
+COMPARE = ("<ul>$runs</ul><p>Students who made each mistake in any exercise, and their share of each "
+           "run's class; the difference is in percentage points. \u201cnot graded\u201d: that run graded "
+           "no exercise where the mistake can show.</p>$table")
+COMPARE_RUN = "<li><b>$run</b>: $name, $students, $notebooks</li>"
+REVIEW_INTRO = "<p>The score stands; the grader found signs of forgery in the source.</p>"
+
+
+def _ex(exercise_id: str) -> Markup:
     """An exercise id as code, breakable after its dot on a narrow screen."""
-    return "<code>" + ".<wbr>".join(_e(part) for part in exercise_id.split(".")) + "</code>"
+    return render("<code>$id</code>", id=join(exercise_id.split("."), ".<wbr>"))
 
 
-def _cell(content: str, cls: str = "") -> tuple[str, str]:
+def _cell(content, cls: str = "") -> tuple:
     return content, cls
 
 
-def _table(head: list[str], rows: list[list], cls: str = "stack") -> str:
+def _table(head: list[str], rows: list[list], cls: str = "stack") -> Markup:
     """A table in its own horizontal scroller (the page itself never scrolls sideways); with
     ``stack``, each row becomes a block on a narrow screen, every cell named by its column.
-    ``head``: plain text; ``rows``: cells as HTML or ``(html, class)``, the first the row's
-    heading."""
-    ths = "".join(f"<th scope='col'>{_e(h)}</th>" for h in head)
+    ``head``: plain text; ``rows``: cells as text, Markup or ``(either, class)``, the first the
+    row's heading."""
     body = []
     for row in rows:
         cells = []
         for i, (h, cell) in enumerate(zip(head, row, strict=True)):
             content, c = cell if isinstance(cell, tuple) else (cell, "")
-            klass = f" class='{c}'" if c else ""
-            cells.append(f"<th scope='row'{klass}>{content}</th>" if i == 0 else
-                         f"<td{klass} data-label='{_e(h)}'>{content}</td>")
-        body.append("<tr>" + "".join(cells) + "</tr>")
-    return (f"<div class='scroll'><table class='{cls}'><thead><tr>{ths}</tr></thead><tbody>"
-            + "".join(body) + "</tbody></table></div>")
+            klass = render(" class='$c'", c=c) if c else ""
+            cells.append(render("<th scope='row'$klass>$content</th>", klass=klass, content=content)
+                         if i == 0 else render("<td$klass data-label='$h'>$content</td>", klass=klass,
+                                               h=h, content=content))
+        body.append(render("<tr>$cells</tr>", cells=join(cells)))
+    return render(TABLE, cls=cls, head=join(render("<th scope='col'>$h</th>", h=h) for h in head),
+                  rows=join(body))
 
 
-def _figure(figs: dict, name: str) -> str:
+def _section(id: str, title: str, *body) -> Markup:
+    return render(SECTION, id=id, title=title, body=join(body))
+
+
+def _figure(figs: dict, name: str) -> Markup:
     if name not in figs:
-        return ""
+        return Markup()
     png, alt = figs[name]
-    data = base64.b64encode(png).decode("ascii")
-    return f"<figure><img src='data:image/png;base64,{data}' alt='{html.escape(alt)}'></figure>"
+    return render(FIGURE, data=Markup(base64.b64encode(png).decode("ascii")), alt=Markup(html.escape(alt)))
 
 
-def _habits_section(counts: ClassCounts, figs: dict) -> str:
+def _habits_section(counts: ClassCounts, figs: dict) -> Markup:
     n = len(counts.students)
-    parts = ["<section><h2 id='habits'>Across the class: mistakes by students</h2>"
-             "<p>A student who makes one mistake in three exercises counts once: these are the habits "
-             "to re-explain.</p>", _figure(figs, "mistakes")]
+    title = "Across the class: mistakes by students"
     ranked = counts.ranked_habits()
     if not ranked:
-        return "".join(parts) + "<p>No named mistakes.</p></section>"
-    rows = [[_e(label), _cell(f"{len(who)} ({_pct(len(who), n)})", "n"),
-             ", ".join(f"{_ex(e)} ({k})" for e, k in by_ex.items()),
-             "; ".join(dict.fromkeys(_e(where_taught(e)) for e in by_ex))]
+        return _section("habits", title, Markup(HABITS_INTRO), _figure(figs, "mistakes"),
+                        Markup("<p>No named mistakes.</p>"))
+    rows = [[label, _cell(f"{len(who)} ({_pct(len(who), n)})", "n"),
+             join((render("$ex ($k)", ex=_ex(e), k=k) for e, k in by_ex.items()), ", "),
+             join(dict.fromkeys(escape(where_taught(e)) for e in by_ex), "; ")]
             for label, who, by_ex in ranked]
-    parts.append(_table(["mistake", "students", "in exercises (students)", "taught in"], rows))
-    return "".join(parts) + "</section>"
+    return _section("habits", title, Markup(HABITS_INTRO), _figure(figs, "mistakes"),
+                    _table(["mistake", "students", "in exercises (students)", "taught in"], rows))
 
 
-def _told(told: Counter) -> str:
+def _told(told: Counter) -> Markup:
     """Every explanation the students were shown for one mistake, with how many saw it."""
-    items = "".join(f"<li>{_e(message)} <span class='muted'>({plural(k, 'answer')})</span></li>"
-                    for message, k in told.most_common())
-    return f"<ul class='told'>{items}</ul>"
+    items = join(render("<li>$message <span class='muted'>($k)</span></li>", message=message,
+                        k=plural(k, "answer")) for message, k in told.most_common())
+    return render("<ul class='told'>$items</ul>", items=items)
 
 
-def _exercise_section(e: ExerciseCounts) -> str:
+def _exercise_section(e: ExerciseCounts) -> Markup:
     ex = REGISTRY[e.id]
-    parts = [f"<h3 id='{_e(e.id)}'>{_ex(e.id)}: <code>{_e(ex.variable)}</code>, "
-             f"{plural(e.points, 'point')} <span class='muted'>({_e(where_taught(e.id))})</span></h3>"]
     shares = ", ".join(f"{STATUS_WORDS[s]} {e.status[s]} ({_pct(e.status[s], e.total)})" for s in STATUSES)
     scores = ", ".join(f"{plural(score, 'point')}: {k}" for score, k in sorted(e.scores.items()))
-    parts.append(f"<p>{shares}.<br>Scores: {scores}.</p>")
+    mistakes = Markup()
     if e.mistakes or e.other:
-        rows = [[_e(label), _cell(f"{k} ({_pct(k, e.total)})", "n"), _told(e.told[label])]
+        rows = [[label, _cell(f"{k} ({_pct(k, e.total)})", "n"), _told(e.told[label])]
                 for label, k in e.mistakes.most_common()]
-        rows += [[_cell(_e(UNNAMED.get(key, key)), "muted"), _cell(f"{k} ({_pct(k, e.total)})", "n"),
+        rows += [[_cell(UNNAMED.get(key, key), "muted"), _cell(f"{k} ({_pct(k, e.total)})", "n"),
                   _cell("no named mistake", "muted")] for key, k in e.other.most_common()]
-        parts.append(_table(["mistake", "answers", "what the checker told them"], rows))
-    return "".join(parts)
+        mistakes = _table(["mistake", "answers", "what the checker told them"], rows)
+    return render(EXERCISE, id=e.id, ex=_ex(e.id), variable=ex.variable, points=plural(e.points, "point"),
+                  where=where_taught(e.id), shares=shares, scores=scores, mistakes=mistakes)
 
 
-def _exercises_section(counts: ClassCounts, figs: dict) -> str:
-    parts = ["<section><h2 id='exercises'>Per exercise</h2><div class='figures'>",
-             _figure(figs, "status"), _figure(figs, "totals"), "</div>"]
-    parts += [_exercise_section(e) for e in counts.exercises.values() if e.total]
-    return "".join(parts) + "</section>"
+def _exercises_section(counts: ClassCounts, figs: dict) -> Markup:
+    return _section("exercises", "Per exercise", Markup("<div class='figures'>"), _figure(figs, "status"),
+                    _figure(figs, "totals"), Markup("</div>"),
+                    *(_exercise_section(e) for e in counts.exercises.values() if e.total))
 
 
-def _stopped_section(counts: ClassCounts) -> str:
-    parts = ["<section><h2 id='stopped'>Where students stopped</h2><p>Per notebook, the first "
-             "exercise each student did not attempt, in the order of the notebook.</p>"]
+def _stopped_section(counts: ClassCounts) -> Markup:
+    parts = [Markup(STOPPED_INTRO)]
     for nb, outcomes in counts.stopped.items():
-        rows = [[f"stopped before {_ex(what.removeprefix('stopped before '))}"
-                 if what.startswith("stopped before ") else _e(what), _cell(str(k), "n")]
+        rows = [[render("stopped before $ex", ex=_ex(what.removeprefix("stopped before ")))
+                 if what.startswith("stopped before ") else what, _cell(str(k), "n")]
                 for what, k in outcomes]
-        parts += [f"<h3>{_e(nb)}</h3>", _table(["where", "students"], rows, cls="stopped")]
-    return "".join(parts) + "</section>"
+        parts += [render("<h3>$nb</h3>", nb=nb), _table(["where", "students"], rows, cls="stopped")]
+    return _section("stopped", "Where students stopped", *parts)
 
 
-def _students_section(counts: ClassCounts) -> str:
+def _students_section(counts: ClassCounts) -> Markup:
     ids = list(counts.exercises)
-    head = ("<th scope='col'><button type='button'>student</button></th>"
-            f"<th scope='col' data-type='number'><button type='button'>total<br>(of "
-            f"{counts.maximum:g})</button></th>"
-            + "".join(f"<th scope='col' data-exercise='{_e(e)}'><button type='button'>{_ex(e)}"
-                      "</button></th>" for e in ids))
     rank = {s: i for i, s in enumerate([*STATUSES, NOT_SUBMITTED])}
     rows = []
     for s in counts.students:
         mine = counts.answers.get(s, {})
-        cells = []
-        for e in ids:
-            a = mine.get(e, Answer(NOT_SUBMITTED))
-            cells.append(f"<td class='{_e(a.status)}' data-sort='{rank[a.status]} {_e(a.text)}'>"
-                         f"{_e(a.text)}</td>")
-        rows.append(f"<tr><th scope='row'>{_e(s)}</th><td class='n'>{counts.totals.get(s, 0):g}</td>"
-                    + "".join(cells) + "</tr>")
-    return ("<section><h2 id='students'>Per student</h2><p class='screen-only'>Each exercise's status "
-            "and, when wrong, the mistake. Click a heading to sort by it.</p><p class='print-only'>Each "
-            "student's total and every exercise not correct.</p><div class='scroll student-table'>"
-            f"<table class='students sortable'><thead><tr>{head}</tr></thead><tbody>"
-            + "".join(rows) + "</tbody></table></div>" + _students_in_print(counts) + "</section>")
+        answers = [mine.get(e, Answer(NOT_SUBMITTED)) for e in ids]
+        cells = join(render(STUDENT_CELL, status=a.status, rank=rank[a.status], text=a.text) for a in answers)
+        rows.append(render(STUDENT_ROW, student=s, total=f"{counts.totals.get(s, 0):g}", cells=cells))
+    heads = join(render(STUDENT_HEAD, id=e, ex=_ex(e)) for e in ids)
+    return _section("students", "Per student", render(STUDENTS, maximum=f"{counts.maximum:g}", heads=heads,
+                                                      rows=join(rows), on_paper=_students_in_print(counts)))
 
 
-def _students_in_print(counts: ClassCounts) -> str:
+def _students_in_print(counts: ClassCounts) -> Markup:
     """The per-student table as a list for paper (too wide for a page): each student's total and
     every exercise not correct."""
     items = []
     for s in counts.students:
         mine = counts.answers.get(s, {})
-        missed = [f"{_ex(e)} {_e(a.text)}" for e in counts.exercises
-                  if (a := mine.get(e, Answer(NOT_SUBMITTED))).status != "correct"]
-        items.append(f"<li data-student='{_e(s)}'><b>{_e(s)}</b>, {counts.totals.get(s, 0):g} of "
-                     f"{plural(counts.maximum, 'point')}: " + ("; ".join(missed) or "all correct") + "</li>")
-    return "<ul class='by-student print-only'>" + "".join(items) + "</ul>"
+        missed = join((render("$ex $text", ex=_ex(e), text=a.text) for e in counts.exercises
+                       if (a := mine.get(e, Answer(NOT_SUBMITTED))).status != "correct"), "; ")
+        items.append(render(ON_PAPER, student=s, total=f"{counts.totals.get(s, 0):g}",
+                            points=plural(counts.maximum, "point"), missed=missed or "all correct"))
+    return join(items)
 
 
-def _invitations_section(counts: ClassCounts) -> str:
+def _invitations_section(counts: ClassCounts) -> Markup:
     ranked = counts.ranked_habits()
-    parts = ["<section><h2 id='invitations'>Who to invite to office hours</h2><p>Per mistake, the "
-             "students who made it in any exercise.</p>"]
+    title = "Who to invite to office hours"
     if not ranked:
-        return "".join(parts) + "<p>Nobody: no named mistakes.</p></section>"
-    rows = [[_e(label), ", ".join(_ex(e) for e in by_ex), _cell(str(len(who)), "n"),
-             ", ".join(_e(s) for s in sorted(who))] for label, who, by_ex in ranked]
-    parts.append(_table(["mistake", "in exercises", "students", "who"], rows, cls="stack invitations"))
-    return "".join(parts) + "</section>"
+        return _section("invitations", title, Markup(INVITATIONS_INTRO),
+                        Markup("<p>Nobody: no named mistakes.</p>"))
+    rows = [[label, join((_ex(e) for e in by_ex), ", "), _cell(str(len(who)), "n"),
+             join(sorted(who), ", ")] for label, who, by_ex in ranked]
+    return _section("invitations", title, Markup(INVITATIONS_INTRO),
+                    _table(["mistake", "in exercises", "students", "who"], rows, cls="stack invitations"))
 
 
 def compare_rows(a: ClassCounts, b: ClassCounts) -> list[tuple[str, int | None, int | None]]:
@@ -622,49 +665,46 @@ def compare_rows(a: ClassCounts, b: ClassCounts) -> list[tuple[str, int | None, 
     return sorted(rows, key=lambda r: (-(r[1] or 0), -(r[2] or 0), r[0]))
 
 
-def _share(k: int | None, n: int) -> str:
-    return "<span class='muted'>not graded</span>" if k is None else f"{k} ({_pct(k, n)})"
+def _share(k: int | None, n: int) -> Markup:
+    return Markup("<span class='muted'>not graded</span>") if k is None else escape(f"{k} ({_pct(k, n)})")
 
 
-def _compare_section(a: ClassCounts, b: ClassCounts, names: tuple[str, str]) -> str:
+def _compare_section(a: ClassCounts, b: ClassCounts, names: tuple[str, str]) -> Markup:
     na, nb = len(a.students), len(b.students)
     rows = []
     for label, ka, kb in compare_rows(a, b):
         diff = "" if ka is None or kb is None else f"{100 * ka / na - 100 * kb / nb:+.0f}"
-        rows.append([_e(label), _cell(_share(ka, na), "n"), _cell(_share(kb, nb), "n"), _cell(diff, "n")])
-    covered = "".join(f"<li><b>{run}</b>: {_e(name)}, {plural(len(c.students), 'student')}, "
-                      f"{_e(', '.join(c.notebooks))}</li>"
-                      for run, name, c in zip("AB", names, (a, b), strict=True))
+        rows.append([label, _cell(_share(ka, na), "n"), _cell(_share(kb, nb), "n"), _cell(diff, "n")])
+    runs = join(render(COMPARE_RUN, run=run, name=name, students=plural(len(c.students), "student"),
+                       notebooks=", ".join(c.notebooks))
+                for run, name, c in zip("AB", names, (a, b), strict=True))
     head = ["mistake", f"A: students (of {na})", f"B: students (of {nb})", "A − B (% points)"]
-    return ("<section><h2 id='compare'>Side by side with another run</h2><ul>" + covered + "</ul>"
-            "<p>Students who made each mistake in any exercise, and their share of each run's class; "
-            "the difference is in percentage points. \u201cnot graded\u201d: that run graded no "
-            "exercise where the mistake can show.</p>" + _table(head, rows, cls="stack compare")
-            + "</section>")
+    return _section("compare", "Side by side with another run",
+                    render(COMPARE, runs=runs, table=_table(head, rows, cls="stack compare")))
 
 
-def _review_section(counts: ClassCounts, names: dict[str, str], anonymous: bool) -> str:
-    parts = ["<section><h2 id='review'>Flagged for review</h2>"]
+def _review_section(counts: ClassCounts, names: dict[str, str], anonymous: bool) -> Markup:
+    title = "Flagged for review"
     if not counts.flagged:
-        return "".join(parts) + "<p>None.</p></section>"
+        return _section("review", title, Markup("<p>None.</p>"))
     rows = []
     for student, nb, why in counts.flagged:
         if anonymous:             # a copy's reason names the other students
             for other in counts.students:
                 why = why.replace(repr(other), names[other])
-        rows.append([_e(names[student]), _e(nb), _e(why)])
-    parts.append("<p>The score stands; the grader found signs of forgery in the source.</p>")
-    parts.append(_table(["student", "notebook", "why"], rows, cls="stack review"))
-    return "".join(parts) + "</section>"
+        rows.append([names[student], nb, why])
+    return _section("review", title, Markup(REVIEW_INTRO),
+                    _table(["student", "notebook", "why"], rows, cls="stack review"))
 
 
-def _nav(anonymous: bool, compared: bool) -> str:
+def _nav(anonymous: bool, compared: bool) -> Markup:
     links = [("habits", "mistakes"), ("compare", "side by side"), ("exercises", "per exercise"),
              ("stopped", "where students stopped"), ("students", "per student"),
              ("invitations", "office hours"), ("review", "flagged")]
     shown = [(a, t) for a, t in links if (compared or a != "compare")
              and not (anonymous and a in ("students", "invitations"))]
-    return "<nav><ul>" + "".join(f"<li><a href='#{a}'>{t}</a></li>" for a, t in shown) + "</ul></nav>"
+    return render("<nav><ul>$items</ul></nav>",
+                  items=join(render("<li><a href='#$a'>$t</a></li>", a=a, t=t) for a, t in shown))
 
 
 def html_page(counts: ClassCounts, figs: dict, anonymous: bytes | None = None,
@@ -673,22 +713,16 @@ def html_page(counts: ClassCounts, figs: dict, anonymous: bytes | None = None,
     run's counts and the two runs' names."""
     names = pseudonyms(counts.students, anonymous) if anonymous else {s: s for s in counts.students}
     graded = sum(1 for e in counts.exercises.values() if e.total)
-    parts = ["<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'>"
-             "<meta name='viewport' content='width=device-width, initial-scale=1'>"
-             f"<title>orientlab report: what the class got wrong</title><style>{CSS}</style></head><body>",
-             "<h1>What the class got wrong</h1>",
-             f"<p>{plural(len(counts.students), 'student')}, {plural(graded, 'exercise')} "
-             f"({_e(', '.join(counts.notebooks))}; {plural(counts.maximum, 'point')}). Each mistake is "
-             "the one the checker named for that answer; its explanations are what the students "
-             "were told.</p>", _nav(bool(anonymous), compare is not None),
-             _habits_section(counts, figs)]
+    sections = [_nav(bool(anonymous), compare is not None), _habits_section(counts, figs)]
     if compare is not None:
-        parts.append(_compare_section(counts, compare[0], compare[1]))
-    parts += [_exercises_section(counts, figs), _stopped_section(counts)]
+        sections.append(_compare_section(counts, compare[0], compare[1]))
+    sections += [_exercises_section(counts, figs), _stopped_section(counts)]
     if not anonymous:
-        parts += [_students_section(counts), _invitations_section(counts)]
-    parts += [_review_section(counts, names, bool(anonymous)), f"<script>{SCRIPT}</script></body></html>"]
-    return "\n".join(parts)
+        sections += [_students_section(counts), _invitations_section(counts)]
+    sections.append(_review_section(counts, names, bool(anonymous)))
+    return str(render(PAGE, css=Markup(CSS), script=Markup(SCRIPT), students=plural(len(counts.students),
+                      "student"), exercises=plural(graded, "exercise"), notebooks=", ".join(counts.notebooks),
+                      points=plural(counts.maximum, "point"), sections=join(sections, "\n")))
 
 
 def _md(text: str) -> str:
