@@ -1,6 +1,12 @@
 """The exports of the gradebook: the CSV for the LMS, per-student feedback, Gradescope's results,
 each written atomically (:func:`write_atomic`, also used by the release and the report).
 
+Each export is registered by name in :data:`EXPORTS` (:func:`exporter`): a function that writes it
+from the open gradebook to a path, ``write(conn, path, **options)``.  ``orientlab grade`` writes the
+exports named by a :class:`~.options.GradeOptions` field (``csv``, ``feedback``, ``gradescope``) to
+the path that field gives (:func:`export_all`); ``orientlab report`` the LMS files, which
+:mod:`.lms` registers (``canvas``, ``moodle``).  A new export is one function and its name.
+
 Everything a submission influenced (folder names, reasons, messages quoting a student's exception)
 is escaped on the way out: printable and on one line everywhere, no leading ``= + - @`` in a CSV cell
 (a spreadsheet would run it as a formula), Markdown specials escaped in the feedback, and feedback
@@ -16,10 +22,42 @@ import json
 import os
 import re
 import tempfile
+from collections.abc import Callable
 from pathlib import Path
 
 from ..checker.exercises import REGISTRY
 from . import gradebook
+from .options import GradingError
+
+#: name -> the function that writes that export: ``write(conn, path, **options)``.
+EXPORTS: dict[str, Callable[..., None]] = {}
+
+
+def exporter(name: str):
+    """Register the decorated function as the export ``name`` (a name is registered once)."""
+    def register(write):
+        if name in EXPORTS:
+            raise ValueError(f"the export {name!r} is registered already ({EXPORTS[name].__qualname__})")
+        EXPORTS[name] = write
+        return write
+    return register
+
+
+def export(name: str, conn, path, **options) -> None:
+    """Write the export ``name`` of the gradebook ``conn`` to ``path``; GradingError for a name that
+    is not one."""
+    if name not in EXPORTS:
+        raise GradingError(f"unknown export {name!r}; the exports are {', '.join(sorted(EXPORTS))}")
+    EXPORTS[name](conn, Path(path), **options)
+
+
+def export_all(conn, options) -> list[str]:
+    """Write every export that an option of ``options`` (a GradeOptions) gives a path, to that path,
+    in the order they were registered; the names written."""
+    written = [name for name in EXPORTS if getattr(options, name, None)]
+    for name in written:
+        export(name, conn, getattr(options, name))
+    return written
 
 
 def write_atomic(path: Path, text: str | bytes, mode: int | None = None) -> None:
@@ -91,13 +129,30 @@ def safe_filename(name: str) -> str:
     return clean
 
 
+def graded_exercises(conn) -> list:
+    """The exercises of the notebooks the gradebook holds (those graded), in workbook order."""
+    graded = gradebook.graded_notebooks(conn)
+    return [ex for ex in REGISTRY.values() if ex.notebook in graded]
+
+
+def class_totals(conn) -> tuple[dict[str, float], float, list[str]]:
+    """Each student's points in the exercises graded, their maximum, and the notebooks graded in
+    workbook order: the CSV's total and max, and what the LMS files hold."""
+    exercises = graded_exercises(conn)
+    totals = {student: sum(by_ex.get(ex.id, 0.0) for ex in exercises)
+              for student, by_ex in gradebook.scores(conn).items()}
+    return (totals, sum(float(ex.points) for ex in exercises),
+            list(dict.fromkeys(ex.notebook for ex in exercises)))
+
+
+@exporter("csv")
 def export_csv(conn, path: Path) -> None:
     """One row per student: id, one column per exercise of the notebooks graded (those in the
     gradebook, in workbook order), total, max (of those exercises), notes, and ``review`` (what a
     person should look at: signs of forgery the grader found in the source)."""
-    graded = gradebook.graded_notebooks(conn)
-    ids = [ex.id for ex in REGISTRY.values() if ex.notebook in graded]
-    maxima = {ex.id: float(ex.points) for ex in REGISTRY.values() if ex.notebook in graded}
+    exercises = graded_exercises(conn)
+    ids = [ex.id for ex in exercises]
+    maxima = {ex.id: float(ex.points) for ex in exercises}
     buf = io.StringIO()
     w = csv.writer(buf)
     w.writerow(["student", *ids, "total", "max", "notes", "review"])
@@ -139,6 +194,7 @@ def feedback_markdown(conn, student: str) -> str:
     return "\n".join(lines)
 
 
+@exporter("feedback")
 def export_feedback(conn, folder: Path) -> None:
     for student in gradebook.students(conn):
         write_atomic(folder / f"{safe_filename(student)}.md", feedback_markdown(conn, student))
@@ -179,11 +235,10 @@ def gradescope_results(conn, student: str) -> dict:
     return out
 
 
+@exporter("gradescope")
 def export_gradescope(conn, path: Path) -> None:
     """Gradescope's results.json: the format itself for one student, keyed by student for several."""
     studs = gradebook.students(conn)
     data = gradescope_results(conn, studs[0]) if len(studs) == 1 else {
         s: gradescope_results(conn, s) for s in studs}
     write_atomic(path, json.dumps(data, indent=1))
-
-

@@ -22,11 +22,13 @@ import csv
 import io
 from pathlib import Path
 
-from .exports import csv_cell, write_atomic
+from .exports import class_totals, csv_cell, exporter, write_atomic
 
 CANVAS_COLUMNS = ("Student", "ID", "SIS User ID", "SIS Login ID", "Section")
 CANVAS_FILE = "lms-canvas.csv"
 MOODLE_FILE = "lms-moodle.csv"
+#: The exports this module registers (:data:`.exports.EXPORTS`) and the file each is written to.
+FILES = {"canvas": CANVAS_FILE, "moodle": MOODLE_FILE}
 
 
 def default_assignment(notebooks: list[str]) -> str:
@@ -54,9 +56,16 @@ def moodle_csv(totals: dict[str, float], assignment: str) -> str:
                  *([csv_cell(s), f"{t:g}"] for s, t in sorted(totals.items()))])
 
 
-def write(folder: Path, totals: dict[str, float], maximum: float, assignment: str) -> list[Path]:
-    """Write both files into ``folder``; returns their paths."""
-    canvas, moodle = folder / CANVAS_FILE, folder / MOODLE_FILE
-    write_atomic(canvas, canvas_csv(totals, maximum, assignment))
-    write_atomic(moodle, moodle_csv(totals, assignment))
-    return [canvas, moodle]
+@exporter("canvas")
+def export_canvas(conn, path: Path, assignment: str | None = None) -> None:
+    """The gradebook's grades as Canvas imports them (``assignment``: the column's name, by default
+    :func:`default_assignment`)."""
+    totals, maximum, notebooks = class_totals(conn)
+    write_atomic(path, canvas_csv(totals, maximum, assignment or default_assignment(notebooks)))
+
+
+@exporter("moodle")
+def export_moodle(conn, path: Path, assignment: str | None = None) -> None:
+    """The gradebook's grades as Moodle imports them."""
+    totals, _, notebooks = class_totals(conn)
+    write_atomic(path, moodle_csv(totals, assignment or default_assignment(notebooks)))

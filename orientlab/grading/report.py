@@ -42,7 +42,7 @@ from string import Template
 from ..checker.exercises import REGISTRY
 from ..checker.exercises.base import UNNAMED, diagnoses_named
 from . import gradebook, lms
-from .exports import printable, split_reason, write_atomic
+from .exports import export, printable, split_reason, write_atomic
 from .grade import notebooks
 from .options import DEFAULTS
 from .secret import DEFAULT_SECRET, SecretError, load_or_create
@@ -838,6 +838,11 @@ def main(db=DEFAULT_DB, out=DEFAULT_OUT, anonymous: bool = False, secret=DEFAULT
         write_atomic(out / f"{name}.png", png)
         written.append(out / f"{name}.png")
     if not anonymous:
-        written += lms.write(out, counts.totals, counts.maximum,
-                             assignment or lms.default_assignment(counts.notebooks))
+        conn = gradebook.connect(db)
+        try:
+            for name, file in lms.FILES.items():
+                export(name, conn, out / file, assignment=assignment)
+                written.append(out / file)
+        finally:
+            conn.close()
     return written
