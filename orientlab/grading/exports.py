@@ -2,10 +2,11 @@
 each written atomically (:func:`write_atomic`, also used by the release and the report).
 
 Each export is registered by name in :data:`EXPORTS` (:func:`exporter`): a function that writes it
-from the open gradebook to a path, ``write(conn, path, **options)``.  ``orientlab grade`` writes the
-exports named by a :class:`~.options.GradeOptions` field (``csv``, ``feedback``, ``gradescope``) to
-the path that field gives (:func:`export_all`); ``orientlab report`` the LMS files, which
-:mod:`.lms` registers (``canvas``, ``moodle``).  A new export is one function and its name.
+from the open gradebook to a path, ``write(conn, path, **options)``.  The exports of ``orientlab
+grade`` are named by the :class:`~.options.GradeOptions` field that gives their path (``csv``,
+``feedback``, ``gradescope``: :func:`export_all` writes them); ``orientlab report`` writes the LMS
+files, which :mod:`.lms` registers (``canvas``, ``moodle``).  A new export is one function and its
+name.
 
 Everything a submission influenced (folder names, reasons, messages quoting a student's exception)
 is escaped on the way out: printable and on one line everywhere, no leading ``= + - @`` in a CSV cell
@@ -27,6 +28,7 @@ from pathlib import Path
 
 from ..checker.exercises import REGISTRY
 from . import gradebook
+from .gradebook import REVIEW  # noqa: F401 - where the grader takes it from
 from .options import GradingError
 
 #: name -> the function that writes that export: ``write(conn, path, **options)``.
@@ -89,21 +91,6 @@ def printable(text, limit: int = 1000) -> str:
     return " ".join(clean.split())[:limit]
 
 
-#: How a reason to review a submission starts (the grader's forgery flags, CSV column "review").
-REVIEW = "review: "
-
-
-def split_reason(reason: str) -> tuple[list[str], list[str]]:
-    """A submission's stored reason (parts joined by "; ") as (notes, reasons to review)."""
-    notes, review = [], []
-    for part in filter(None, (p.strip() for p in (reason or "").split("; "))):
-        if part.startswith(REVIEW):
-            review.append(part.removeprefix(REVIEW))
-        else:
-            notes.append(part)
-    return notes, review
-
-
 def csv_cell(text) -> str:
     """A CSV cell a spreadsheet shows as text: printable, and a leading = + - @ made harmless."""
     t = printable(text)
@@ -159,9 +146,8 @@ def export_csv(conn, path: Path) -> None:
     for student, by_ex in gradebook.scores(conn).items():
         notes, review = [], []
         for s in gradebook.submissions(conn, student):
-            these, flags = split_reason(s["reason"])
-            notes += [f"{s['notebook']}: {part}" for part in these]
-            review += [f"{s['notebook']}: {part}" for part in flags]
+            notes += [f"{s['notebook']}: {part}" for part in s["notes"]]
+            review += [f"{s['notebook']}: {part}" for part in s["review"]]
         row = [by_ex.get(i, 0.0) for i in ids]
         w.writerow([csv_cell(student), *[f"{v:g}" for v in row], f"{sum(row):g}",
                     f"{sum(maxima.values()):g}", csv_cell("; ".join(notes)), csv_cell("; ".join(review))])
@@ -179,9 +165,8 @@ def feedback_markdown(conn, student: str) -> str:
     lines = [f"# Feedback for {markdown_text(student)}", ""]
     for s in subs:
         lines.append(f"## {s['notebook']}")
-        notes, _ = split_reason(s["reason"])      # reasons to review are the instructor's
-        if notes:
-            lines.append(f"*Note: {markdown_text('; '.join(notes))}.*")
+        if s["notes"]:                            # reasons to review are the instructor's
+            lines.append(f"*Note: {markdown_text('; '.join(s['notes']))}.*")
         lines.append("")
         for r in gradebook.results(conn, s["id"]):
             total += r["score"]
@@ -208,9 +193,8 @@ def gradescope_results(conn, student: str) -> dict:
     order = {ex_id: i for i, ex_id in enumerate(REGISTRY)}
     rows, notes, review = [], [], []
     for s in gradebook.submissions(conn, student):
-        these, flags = split_reason(s["reason"])
-        notes += [f"{s['notebook']}: {printable(part, 300)}" for part in these]
-        review += [f"{s['notebook']}: {printable(part, 300)}" for part in flags]
+        notes += [f"{s['notebook']}: {printable(part, 300)}" for part in s["notes"]]
+        review += [f"{s['notebook']}: {printable(part, 300)}" for part in s["review"]]
         rows += gradebook.results(conn, s["id"])
     rows.sort(key=lambda r: order.get(r["exercise_id"], len(order)))
     tests = []

@@ -1,10 +1,15 @@
 """The gradebook: SQLite through the standard library.
 
 Tables: ``students``; ``submissions`` (one per student and notebook: path, content hash,
-graded-at, status, reason); ``results`` (one per submission and exercise: score, max score,
-status, message, and the mistake the checker named, its ``diagnosis``).  Each submission is
-written in one transaction, replacing its earlier results, so a run killed half way leaves a
-consistent database.
+graded-at, status, reason, and ``review``: the reasons a person should look at it); ``results``
+(one per submission and exercise: score, max score, status, message, and the mistake the checker
+named, its ``diagnosis``).  Each submission is written in one transaction, replacing its earlier
+results, so a run killed half way leaves a consistent database.
+
+``reason`` and ``review`` each hold their parts joined by ``"; "`` (:func:`parts` splits them).
+Before the ``review`` column the reasons to review were parts of ``reason`` that start with
+:data:`REVIEW`; :func:`connect` copies them into the column of an older gradebook, and
+:func:`record` takes them from a reason that still holds them.
 """
 
 from __future__ import annotations
@@ -27,6 +32,7 @@ CREATE TABLE IF NOT EXISTS submissions (
     status TEXT NOT NULL,          -- graded, partial, missing, invalid-file, error
     reason TEXT NOT NULL DEFAULT '',
     seconds REAL,
+    review TEXT NOT NULL DEFAULT '',     -- what a person should look at (signs of forgery); the score stands
     UNIQUE (student, notebook)
 );
 CREATE TABLE IF NOT EXISTS results (
@@ -42,16 +48,72 @@ CREATE TABLE IF NOT EXISTS results (
 """
 
 
+#: How a reason to review starts inside ``reason`` (the grader's flags, before the ``review`` column).
+REVIEW = "review: "
+#: While True, the reasons to review are also written into ``reason`` as REVIEW parts, as before the
+#: column, for readers of the raw ``reason`` (tests/test_hostile_class.py); the gradebook's own
+#: readers, the exports and the report read only ``review``.  When False, ``reason`` holds no REVIEW
+#: part and :func:`connect` moves those of older gradebooks out of it.
+REVIEW_IN_REASON = True
+
+
+def parts(text: str) -> list[str]:
+    """The parts of a ``reason`` or ``review`` (joined by "; "), stripped, the empty ones left out."""
+    return [p for p in (p.strip() for p in (text or "").split("; ")) if p]
+
+
+def split_reason(reason: str) -> tuple[list[str], list[str]]:
+    """A reason's parts as (notes, reasons to review: its REVIEW parts without the prefix)."""
+    notes, review = [], []
+    for part in parts(reason):
+        if part.startswith(REVIEW):
+            review.append(part.removeprefix(REVIEW))
+        else:
+            notes.append(part)
+    return notes, review
+
+
+def _columns(conn, table: str) -> set[str]:
+    return {row[1] for row in conn.execute(f"PRAGMA table_info({table})")}
+
+
+def _move_review_out(conn, added: bool) -> None:
+    """Copy the REVIEW parts of each reason into ``review`` (when the column was just ``added``),
+    and take them out of ``reason`` unless REVIEW_IN_REASON; inside the caller's transaction."""
+    rows = conn.execute("SELECT id, reason, review FROM submissions WHERE reason LIKE ?",
+                        (f"%{REVIEW}%",)).fetchall()
+    for sub, reason, review in rows:
+        notes, flags = split_reason(reason)
+        if flags:
+            conn.execute("UPDATE submissions SET reason = ?, review = ? WHERE id = ?",
+                         (reason if REVIEW_IN_REASON else "; ".join(notes),
+                          "; ".join(flags) if added else review, sub))
+
+
+def _add_review_column(conn) -> None:
+    """Give an older gradebook its ``review`` column, filled from the reasons, in one transaction."""
+    conn.execute("BEGIN IMMEDIATE")
+    with conn:
+        if "review" not in _columns(conn, "submissions"):     # not added meanwhile by another process
+            conn.execute("ALTER TABLE submissions ADD COLUMN review TEXT NOT NULL DEFAULT ''")
+            _move_review_out(conn, added=True)
+
+
 def connect(path) -> sqlite3.Connection:
-    """Open (creating if needed) the gradebook at ``path``."""
+    """Open (creating if needed) the gradebook at ``path``, adding the columns an older one lacks."""
     conn = sqlite3.connect(str(path), timeout=30)
     conn.execute("PRAGMA foreign_keys = ON")
     conn.execute("PRAGMA journal_mode = WAL")
+    had = _columns(conn, "submissions")
     conn.executescript(SCHEMA)
-    columns = {row[1] for row in conn.execute("PRAGMA table_info(results)")}
-    if "diagnosis" not in columns:                       # a gradebook made before the column
+    if "diagnosis" not in _columns(conn, "results"):     # a gradebook made before the column
         with conn:
             conn.execute("ALTER TABLE results ADD COLUMN diagnosis TEXT NOT NULL DEFAULT ''")
+    if had and "review" not in had:                      # a gradebook made before the column
+        _add_review_column(conn)
+    elif not REVIEW_IN_REASON:
+        with conn:
+            _move_review_out(conn, added=False)
     return conn
 
 
@@ -63,16 +125,24 @@ def graded_hash(conn, student: str, notebook: str) -> tuple | None:
 
 
 def record(conn, *, student: str, notebook: str, path: str | None, sha256: str | None,
-           status: str, reason: str, results: list[dict], seconds: float | None = None) -> None:
-    """Write one submission and its results in a single transaction."""
+           status: str, reason: str, results: list[dict], seconds: float | None = None,
+           review: list[str] | None = None) -> None:
+    """Write one submission and its results in a single transaction.  ``review``: the reasons to
+    review it; REVIEW parts of ``reason`` are reasons to review too (how they were given before)."""
+    notes, given = split_reason(reason)
+    flags = [*(review or []), *given]
+    if review and REVIEW_IN_REASON:
+        reason = "; ".join(filter(None, [reason, *(REVIEW + why for why in review)]))
+    elif given and not REVIEW_IN_REASON:
+        reason = "; ".join(notes)
     now = datetime.now(timezone.utc).isoformat(timespec="seconds")
     with conn:
         conn.execute("INSERT OR IGNORE INTO students (id) VALUES (?)", (student,))
         conn.execute("DELETE FROM submissions WHERE student = ? AND notebook = ?", (student, notebook))
         cur = conn.execute(
-            "INSERT INTO submissions (student, notebook, path, sha256, graded_at, status, reason, seconds)"
-            " VALUES (?, ?, ?, ?, ?, ?, ?, ?)",
-            (student, notebook, path, sha256, now, status, reason, seconds))
+            "INSERT INTO submissions (student, notebook, path, sha256, graded_at, status, reason, seconds,"
+            " review) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?)",
+            (student, notebook, path, sha256, now, status, reason, seconds, "; ".join(flags)))
         sub = cur.lastrowid
         conn.executemany(
             "INSERT INTO results (submission_id, exercise, score, max_score, status, message, diagnosis)"
@@ -89,15 +159,17 @@ def points(conn, student: str, notebook: str) -> float:
     return float(total)
 
 
-def add_review(conn, student: str, notebook: str, why: str, prefix: str = "review: ") -> bool:
-    """Add a reason to review to a stored submission's reason, once; whether it was added."""
-    row = conn.execute("SELECT reason FROM submissions WHERE student = ? AND notebook = ?",
+def add_review(conn, student: str, notebook: str, why: str) -> bool:
+    """Add a reason to review to a stored submission, once; whether it was added."""
+    why = why.strip()
+    row = conn.execute("SELECT reason, review FROM submissions WHERE student = ? AND notebook = ?",
                        (student, notebook)).fetchone()
-    if row is None or prefix + why in row[0].split("; "):
+    if row is None or why in parts(row[1]):
         return False
+    reason = "; ".join(filter(None, [row[0], REVIEW + why])) if REVIEW_IN_REASON else row[0]
     with conn:
-        conn.execute("UPDATE submissions SET reason = ? WHERE student = ? AND notebook = ?",
-                     ("; ".join(filter(None, [row[0], prefix + why])), student, notebook))
+        conn.execute("UPDATE submissions SET reason = ?, review = ? WHERE student = ? AND notebook = ?",
+                     (reason, "; ".join(filter(None, [row[1], why])), student, notebook))
     return True
 
 
@@ -112,9 +184,12 @@ def students(conn) -> list[str]:
 
 
 def submissions(conn, student: str) -> list[dict]:
-    rows = conn.execute("SELECT id, notebook, status, reason FROM submissions WHERE student = ?"
+    """A student's submissions: id, notebook, status, reason, and its parts as ``notes`` (the
+    reason's parts, not reasons to review) and ``review`` (the reasons to review)."""
+    rows = conn.execute("SELECT id, notebook, status, reason, review FROM submissions WHERE student = ?"
                         " ORDER BY notebook", (student,)).fetchall()
-    return [{"id": r[0], "notebook": r[1], "status": r[2], "reason": r[3]} for r in rows]
+    return [{"id": r[0], "notebook": r[1], "status": r[2], "reason": r[3],
+             "notes": split_reason(r[3])[0], "review": parts(r[4])} for r in rows]
 
 
 def results(conn, submission_id: int) -> list[dict]:
@@ -125,15 +200,15 @@ def results(conn, submission_id: int) -> list[dict]:
 
 
 def all_results(conn) -> list[dict]:
-    """Every result with its student, notebook and submission status and reason: what the
-    report counts."""
+    """Every result with its student, notebook and submission status, reason and reasons to review
+    (``review``, a list)."""
     rows = conn.execute(
         "SELECT s.student, s.notebook, s.status, s.reason, r.exercise, r.score, r.max_score, r.status,"
-        " r.diagnosis FROM results r JOIN submissions s ON s.id = r.submission_id"
+        " r.diagnosis, s.review FROM results r JOIN submissions s ON s.id = r.submission_id"
         " ORDER BY s.student, s.notebook, r.exercise").fetchall()
     return [{"student": r[0], "notebook": r[1], "submission_status": r[2], "reason": r[3],
-             "exercise_id": r[4], "score": r[5], "max_score": r[6], "status": r[7], "diagnosis": r[8]}
-            for r in rows]
+             "exercise_id": r[4], "score": r[5], "max_score": r[6], "status": r[7], "diagnosis": r[8],
+             "review": parts(r[9])} for r in rows]
 
 
 def scores(conn) -> dict[str, dict[str, float]]:

@@ -42,7 +42,7 @@ from string import Template
 from ..checker.exercises import REGISTRY
 from ..checker.exercises.base import UNNAMED, diagnoses_named
 from . import gradebook, lms
-from .exports import export, printable, split_reason, write_atomic
+from .exports import export, printable, write_atomic
 from .grade import notebooks
 from .options import DEFAULTS
 from .secret import DEFAULT_SECRET, SecretError, load_or_create
@@ -193,13 +193,13 @@ def _stopped(students, graded, answers, missing) -> dict[str, list[tuple[str, in
 
 
 def results(conn) -> list[dict]:
-    """Every result with its student, notebook, submission status and reason, and the message the
-    student was shown (``gradebook.all_results`` has no message)."""
+    """Every result with its student, notebook, submission status and reasons to review, and the
+    message the student was shown (``gradebook.all_results`` has no message)."""
     rows = conn.execute(
-        "SELECT s.student, s.notebook, s.status, s.reason, r.exercise, r.score, r.status, r.diagnosis,"
+        "SELECT s.student, s.notebook, s.status, s.review, r.exercise, r.score, r.status, r.diagnosis,"
         " r.message FROM results r JOIN submissions s ON s.id = r.submission_id"
         " ORDER BY s.student, s.notebook, r.exercise").fetchall()
-    keys = ("student", "notebook", "submission_status", "reason", "exercise_id", "score", "status",
+    keys = ("student", "notebook", "submission_status", "review", "exercise_id", "score", "status",
             "diagnosis", "message")
     return [dict(zip(keys, r, strict=True)) for r in rows]
 
@@ -225,7 +225,7 @@ def count(conn) -> ClassCounts:
             seen.add(sub)
             if r["submission_status"] == "missing":
                 missing.add(sub)
-            review = split_reason(r["reason"])[1]
+            review = gradebook.parts(r["review"])
             if review:
                 flagged[sub] = "; ".join(review)
     return ClassCounts(students, exercises, {k: dict(v) for k, v in habits.items()},
