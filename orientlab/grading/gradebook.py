@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import sqlite3
 from datetime import datetime, timezone
-from pathlib import Path
 
 SCHEMA = """
 CREATE TABLE IF NOT EXISTS students (
@@ -220,6 +219,3 @@ def scores(conn) -> dict[str, dict[str, float]]:
         out.setdefault(student, {})[exercise] = score
     return out
 
-
-def ensure_parent(path) -> None:
-    Path(path).parent.mkdir(parents=True, exist_ok=True)
