@@ -1,6 +1,7 @@
 # orientlab: two commands do all the set-up on a machine that has only Python 3.
 #   make lab    create .venv if needed and open the workbook in JupyterLab
 #   make test   create .venv if needed, lint, run every test and execute every notebook
+#   make check  lint and the unit tests that need no sandbox, kernel or browser (while editing)
 #   make release / make grade SUBMISSIONS=folder   the instructor tools (see README)
 PYTHON ?= python3
 VENV   := .venv
@@ -15,7 +16,7 @@ TEST_ENV := MPLBACKEND=Agg
 # Jupyter refuses to run as root without --allow-root (containers and CI run as root).
 ROOT_FLAG := $(shell [ "$$(id -u)" = 0 ] && echo --allow-root)
 
-.PHONY: all venv upgrade lab practice test lint unit notebooks browser bench bench-grading release grade clean
+.PHONY: all venv upgrade lab practice test check lint unit notebooks browser bench bench-grading release grade clean
 
 all: test
 
@@ -100,6 +101,18 @@ browser: $(STAMP)
 	fi
 
 test: lint unit notebooks browser
+
+# The quick part of make test, for while you edit: lint, the doctests and every unit test that needs
+# no sandbox, no Jupyter kernel and no browser. Left out: the test files below (they grade notebooks
+# in kernels, sandboxed, or drive a browser), the tests marked `kernel` (pyproject.toml) in files
+# that also hold quick ones, and the one test of test_plot.py that runs a notebook under nbclient.
+SLOW_TESTS := browser browser_figures gradescope grading hostile_class old_bubblewrap parent sandbox \
+  stale verdict_sweep
+check: lint
+	$(TEST_ENV) $(BIN)/python -m pytest -p no:cacheprovider -q --doctest-modules orientlab tests \
+	  $(foreach t,$(SLOW_TESTS),--ignore=tests/test_$(t).py) -m "not kernel" \
+	  --deselect tests/test_plot.py::test_rpy_explorer_run_headless_leaves_a_picture_and_its_sliders_state \
+	  -n $(TEST_WORKERS) --dist loadfile
 
 # The unit tests run in one worker per core (pytest-xdist), each module whole in one worker so that
 # its graded class is graded once; TEST_WORKERS=0 runs them in this process (e.g. to debug one).

@@ -221,6 +221,7 @@ def _page(graded_class, folder="report") -> str:
     return (graded_class / folder / "index.html").read_text()
 
 
+@pytest.mark.kernel
 def test_the_class_habits_are_plain_words_and_count_each_student_once(graded_class):
     rows = _text(Tables(_page(graded_class)).find("habits"))
     expected = sorted(PLANNED, key=lambda m: (-len(planned_students(m)), m))   # most students first
@@ -233,6 +234,7 @@ def test_the_class_habits_are_plain_words_and_count_each_student_once(graded_cla
     assert not {"transpose", "reversed order", "degrees", "no lock branch"} & {r[0] for r in rows}
 
 
+@pytest.mark.kernel
 def test_each_exercise_shows_its_shares_mistakes_and_what_students_were_told(graded_class):
     page = _page(graded_class)
     tables = Tables(page)
@@ -259,6 +261,7 @@ def test_each_exercise_shows_its_shares_mistakes_and_what_students_were_told(gra
                        for m, by in PLANNED.items() if exercise_id in by}
 
 
+@pytest.mark.kernel
 def test_where_students_stopped_in_exercise_order_and_who_is_flagged(graded_class):
     tables = Tables(_page(graded_class))
     assert _text(tables.find("stopped", h3="02-principal-rotations")) == [
@@ -273,6 +276,7 @@ def test_where_students_stopped_in_exercise_order_and_who_is_flagged(graded_clas
     assert "touches builtins" in review[0][2]
 
 
+@pytest.mark.kernel
 def test_the_per_student_table_matches_the_plan(graded_class):
     rows = Tables(_page(graded_class)).find("students", "students")
     got = {row[0][2]: row[1:] for row in rows}
@@ -285,6 +289,7 @@ def test_the_per_student_table_matches_the_plan(graded_class):
             assert (attrs["class"], text[2:]) == (status, words), (name(i), exercise_id)
 
 
+@pytest.mark.kernel
 def test_on_paper_each_student_is_a_line_of_what_was_not_correct(graded_class):
     items = dict(re.findall(r"<li data-student='([^']+)'>(.*?)</li>", _page(graded_class)))
     assert list(items) == [name(i) for i in range(N)]
@@ -298,6 +303,7 @@ def test_on_paper_each_student_is_a_line_of_what_was_not_correct(graded_class):
         assert all(words in text for _, words in missed) and (missed or text.endswith("all correct"))
 
 
+@pytest.mark.kernel
 def test_office_hour_invitations_list_exactly_the_students_of_each_mistake(graded_class):
     rows = Tables(_page(graded_class)).find("invitations")
     got = {row[0][2]: (row[1][2], row[2][2], set(row[3][2].split(", "))) for row in rows}
@@ -307,6 +313,7 @@ def test_office_hour_invitations_list_exactly_the_students_of_each_mistake(grade
         assert got[mistake] == (", ".join(PLANNED[mistake]), str(len(who)), who)
 
 
+@pytest.mark.kernel
 def test_the_lms_files_hold_the_planned_totals_and_nothing_else(graded_class):
     maximum = sum(REGISTRY[e].points for e in GRADED_IDS)
     canvas = list(csv.reader((graded_class / "report" / "lms-canvas.csv").open(newline="")))
@@ -320,6 +327,7 @@ def test_the_lms_files_hold_the_planned_totals_and_nothing_else(graded_class):
     assert grades == {r[0]: r[1] for r in moodle[1:]}                # the same totals as grades.csv
 
 
+@pytest.mark.kernel
 def test_the_markdown_summary_has_the_counts_and_no_names(graded_class):
     md = (graded_class / "report" / "summary.md").read_text()
     k = len(planned_students(SINES))
@@ -330,6 +338,7 @@ def test_the_markdown_summary_has_the_counts_and_no_names(graded_class):
     assert not any(name(i) in md for i in range(N))
 
 
+@pytest.mark.kernel
 def test_figures_are_files_and_inlined_with_alt_text_and_no_names(graded_class):
     out = graded_class / "report"
     page = (out / "index.html").read_text()
@@ -342,6 +351,7 @@ def test_figures_are_files_and_inlined_with_alt_text_and_no_names(graded_class):
     assert not any(name(i) in class_level for i in range(N))
 
 
+@pytest.mark.kernel
 def test_every_bar_has_its_number(graded_class):
     """Each status segment's count is written in it or under its bar; each total and each mistake
     bar has its count."""
@@ -366,6 +376,7 @@ def test_every_bar_has_its_number(graded_class):
                          for m in sorted(PLANNED, key=lambda m: (-len(planned_students(m)), m))]
 
 
+@pytest.mark.kernel
 def test_anonymous_report_names_nobody_and_leaves_out_the_per_student_parts(graded_class):
     page = _page(graded_class, "anon")
     assert not any(name(i) in page for i in range(N))
@@ -395,6 +406,7 @@ def _section_b(path: Path) -> None:
     conn.close()
 
 
+@pytest.mark.kernel
 def test_compare_puts_two_runs_side_by_side_per_mistake(graded_class, tmp_path):
     _section_b(tmp_path / "b.sqlite")
     report.main(db=graded_class / "g.sqlite", out=tmp_path / "r", compare=tmp_path / "b.sqlite")
@@ -557,6 +569,7 @@ def test_hostile_student_names_are_escaped_in_the_page_and_the_lms_files(tmp_pat
         assert "'=HYPERLINK(1)" in cells and not any(c.startswith("=") for c in cells)
 
 
+@pytest.mark.kernel
 def test_the_report_and_the_csv_cover_only_the_notebooks_graded(graded_class):
     """Graded with --notebooks 02,04: only those notebooks' exercises, their own maximum."""
     graded = {"02-principal-rotations", "04-euler-angles"}
