@@ -154,7 +154,8 @@ def export_csv(conn, path: Path) -> None:
     write_atomic(path, buf.getvalue())
 
 
-_ICON = {"correct": "✔", "incorrect": "✘", "not-attempted": "○", "invalid": "?"}
+#: The mark of each status, so that it reads without colour (the feedback, the report's tables).
+STATUS_ICONS = {"correct": "✔", "incorrect": "✘", "not-attempted": "○", "invalid": "?"}
 
 
 def feedback_markdown(conn, student: str) -> str:
@@ -172,7 +173,7 @@ def feedback_markdown(conn, student: str) -> str:
             total += r["score"]
             maximum += r["max_score"]
             msg = printable(r["message"])
-            lines.append(f"- {_ICON.get(r['status'], '?')} **{r['exercise_id']}** "
+            lines.append(f"- {STATUS_ICONS.get(r['status'], '?')} **{r['exercise_id']}** "
                          f"({r['score']:g}/{r['max_score']:g}, {r['status']}): {msg}")
         lines.append("")
     lines.insert(2, f"**Total: {total:g} / {maximum:g}**\n")

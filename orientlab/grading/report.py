@@ -42,7 +42,7 @@ from string import Template
 from ..checker.exercises import REGISTRY
 from ..checker.exercises.base import UNNAMED, diagnoses_named
 from . import gradebook, lms
-from .exports import export, printable, write_atomic
+from .exports import STATUS_ICONS, export, printable, write_atomic
 from .grade import notebooks
 from .options import DEFAULTS
 from .secret import DEFAULT_SECRET, SecretError, load_or_create
@@ -59,8 +59,7 @@ STATUS_STYLE = {"correct": ("#009E73", ""), "incorrect": ("#D55E00", "//"),
                 "invalid": ("#E69F00", "xx"), "not-attempted": ("#BBBBBB", "..")}
 #: How a cell of the per-student table starts, so status reads without colour.
 NOT_SUBMITTED = "not submitted"
-STATUS_MARK = {"correct": "✔", "incorrect": "✘", "invalid": "?", "not-attempted": "○",
-               NOT_SUBMITTED: "–"}
+STATUS_MARK = {**STATUS_ICONS, NOT_SUBMITTED: "–"}
 
 
 class ReportError(RuntimeError):
