@@ -1,6 +1,13 @@
 """The exports of the gradebook: the CSV for the LMS, per-student feedback, Gradescope's results,
 each written atomically (:func:`write_atomic`, also used by the release and the report).
 
+Each export is registered by name in :data:`EXPORTS` (:func:`exporter`): a function that writes it
+from the open gradebook to a path, ``write(conn, path, **options)``.  The exports of ``orientlab
+grade`` are named by the :class:`~.options.GradeOptions` field that gives their path (``csv``,
+``feedback``, ``gradescope``: :func:`export_all` writes them); ``orientlab report`` writes the LMS
+files, which :mod:`.lms` registers (``canvas``, ``moodle``).  A new export is one function and its
+name.
+
 Everything a submission influenced (folder names, reasons, messages quoting a student's exception)
 is escaped on the way out: printable and on one line everywhere, no leading ``= + - @`` in a CSV cell
 (a spreadsheet would run it as a formula), Markdown specials escaped in the feedback, and feedback
@@ -16,10 +23,43 @@ import json
 import os
 import re
 import tempfile
+from collections.abc import Callable
 from pathlib import Path
 
 from ..checker.exercises import REGISTRY
 from . import gradebook
+from .gradebook import REVIEW  # noqa: F401 - where the grader takes it from
+from .options import GradingError
+
+#: name -> the function that writes that export: ``write(conn, path, **options)``.
+EXPORTS: dict[str, Callable[..., None]] = {}
+
+
+def exporter(name: str):
+    """Register the decorated function as the export ``name`` (a name is registered once)."""
+    def register(write):
+        if name in EXPORTS:
+            raise ValueError(f"the export {name!r} is registered already ({EXPORTS[name].__qualname__})")
+        EXPORTS[name] = write
+        return write
+    return register
+
+
+def export(name: str, conn, path, **options) -> None:
+    """Write the export ``name`` of the gradebook ``conn`` to ``path``; GradingError for a name that
+    is not one."""
+    if name not in EXPORTS:
+        raise GradingError(f"unknown export {name!r}; the exports are {', '.join(sorted(EXPORTS))}")
+    EXPORTS[name](conn, Path(path), **options)
+
+
+def export_all(conn, options) -> list[str]:
+    """Write every export that an option of ``options`` (a GradeOptions) gives a path, to that path,
+    in the order they were registered; the names written."""
+    written = [name for name in EXPORTS if getattr(options, name, None)]
+    for name in written:
+        export(name, conn, getattr(options, name))
+    return written
 
 
 def write_atomic(path: Path, text: str | bytes, mode: int | None = None) -> None:
@@ -51,21 +91,6 @@ def printable(text, limit: int = 1000) -> str:
     return " ".join(clean.split())[:limit]
 
 
-#: How a reason to review a submission starts (the grader's forgery flags, CSV column "review").
-REVIEW = "review: "
-
-
-def split_reason(reason: str) -> tuple[list[str], list[str]]:
-    """A submission's stored reason (parts joined by "; ") as (notes, reasons to review)."""
-    notes, review = [], []
-    for part in filter(None, (p.strip() for p in (reason or "").split("; "))):
-        if part.startswith(REVIEW):
-            review.append(part.removeprefix(REVIEW))
-        else:
-            notes.append(part)
-    return notes, review
-
-
 def csv_cell(text) -> str:
     """A CSV cell a spreadsheet shows as text: printable, and a leading = + - @ made harmless."""
     t = printable(text)
@@ -91,29 +116,46 @@ def safe_filename(name: str) -> str:
     return clean
 
 
+def graded_exercises(conn) -> list:
+    """The exercises of the notebooks the gradebook holds (those graded), in workbook order."""
+    graded = gradebook.graded_notebooks(conn)
+    return [ex for ex in REGISTRY.values() if ex.notebook in graded]
+
+
+def class_totals(conn) -> tuple[dict[str, float], float, list[str]]:
+    """Each student's points in the exercises graded, their maximum, and the notebooks graded in
+    workbook order: the CSV's total and max, and what the LMS files hold."""
+    exercises = graded_exercises(conn)
+    totals = {student: sum(by_ex.get(ex.id, 0.0) for ex in exercises)
+              for student, by_ex in gradebook.scores(conn).items()}
+    return (totals, sum(float(ex.points) for ex in exercises),
+            list(dict.fromkeys(ex.notebook for ex in exercises)))
+
+
+@exporter("csv")
 def export_csv(conn, path: Path) -> None:
     """One row per student: id, one column per exercise of the notebooks graded (those in the
     gradebook, in workbook order), total, max (of those exercises), notes, and ``review`` (what a
     person should look at: signs of forgery the grader found in the source)."""
-    graded = gradebook.graded_notebooks(conn)
-    ids = [ex.id for ex in REGISTRY.values() if ex.notebook in graded]
-    maxima = {ex.id: float(ex.points) for ex in REGISTRY.values() if ex.notebook in graded}
+    exercises = graded_exercises(conn)
+    ids = [ex.id for ex in exercises]
+    maxima = {ex.id: float(ex.points) for ex in exercises}
     buf = io.StringIO()
     w = csv.writer(buf)
     w.writerow(["student", *ids, "total", "max", "notes", "review"])
     for student, by_ex in gradebook.scores(conn).items():
         notes, review = [], []
         for s in gradebook.submissions(conn, student):
-            these, flags = split_reason(s["reason"])
-            notes += [f"{s['notebook']}: {part}" for part in these]
-            review += [f"{s['notebook']}: {part}" for part in flags]
+            notes += [f"{s['notebook']}: {part}" for part in s["notes"]]
+            review += [f"{s['notebook']}: {part}" for part in s["review"]]
         row = [by_ex.get(i, 0.0) for i in ids]
         w.writerow([csv_cell(student), *[f"{v:g}" for v in row], f"{sum(row):g}",
                     f"{sum(maxima.values()):g}", csv_cell("; ".join(notes)), csv_cell("; ".join(review))])
     write_atomic(path, buf.getvalue())
 
 
-_ICON = {"correct": "✔", "incorrect": "✘", "not-attempted": "○", "invalid": "?"}
+#: The mark of each status, so that it reads without colour (the feedback, the report's tables).
+STATUS_ICONS = {"correct": "✔", "incorrect": "✘", "not-attempted": "○", "invalid": "?"}
 
 
 def feedback_markdown(conn, student: str) -> str:
@@ -124,21 +166,21 @@ def feedback_markdown(conn, student: str) -> str:
     lines = [f"# Feedback for {markdown_text(student)}", ""]
     for s in subs:
         lines.append(f"## {s['notebook']}")
-        notes, _ = split_reason(s["reason"])      # reasons to review are the instructor's
-        if notes:
-            lines.append(f"*Note: {markdown_text('; '.join(notes))}.*")
+        if s["notes"]:                            # reasons to review are the instructor's
+            lines.append(f"*Note: {markdown_text('; '.join(s['notes']))}.*")
         lines.append("")
         for r in gradebook.results(conn, s["id"]):
             total += r["score"]
             maximum += r["max_score"]
             msg = printable(r["message"])
-            lines.append(f"- {_ICON.get(r['status'], '?')} **{r['exercise_id']}** "
+            lines.append(f"- {STATUS_ICONS.get(r['status'], '?')} **{r['exercise_id']}** "
                          f"({r['score']:g}/{r['max_score']:g}, {r['status']}): {msg}")
         lines.append("")
     lines.insert(2, f"**Total: {total:g} / {maximum:g}**\n")
     return "\n".join(lines)
 
 
+@exporter("feedback")
 def export_feedback(conn, folder: Path) -> None:
     for student in gradebook.students(conn):
         write_atomic(folder / f"{safe_filename(student)}.md", feedback_markdown(conn, student))
@@ -152,9 +194,8 @@ def gradescope_results(conn, student: str) -> dict:
     order = {ex_id: i for i, ex_id in enumerate(REGISTRY)}
     rows, notes, review = [], [], []
     for s in gradebook.submissions(conn, student):
-        these, flags = split_reason(s["reason"])
-        notes += [f"{s['notebook']}: {printable(part, 300)}" for part in these]
-        review += [f"{s['notebook']}: {printable(part, 300)}" for part in flags]
+        notes += [f"{s['notebook']}: {printable(part, 300)}" for part in s["notes"]]
+        review += [f"{s['notebook']}: {printable(part, 300)}" for part in s["review"]]
         rows += gradebook.results(conn, s["id"])
     rows.sort(key=lambda r: order.get(r["exercise_id"], len(order)))
     tests = []
@@ -179,11 +220,10 @@ def gradescope_results(conn, student: str) -> dict:
     return out
 
 
+@exporter("gradescope")
 def export_gradescope(conn, path: Path) -> None:
     """Gradescope's results.json: the format itself for one student, keyed by student for several."""
     studs = gradebook.students(conn)
     data = gradescope_results(conn, studs[0]) if len(studs) == 1 else {
         s: gradescope_results(conn, s) for s in studs}
     write_atomic(path, json.dumps(data, indent=1))
-
-
