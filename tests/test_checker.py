@@ -68,6 +68,14 @@ def _rpy_lock_from_one_side(sign):
     return rpy
 
 
+def _rpy_lock_yaw_sign(R):
+    """The lock branch's yaw with the sign of atan2's first argument flipped (right elsewhere)."""
+    pitch = np.arctan2(-R[2, 0], np.hypot(R[0, 0], R[1, 0]))
+    if np.hypot(R[0, 0], R[1, 0]) < 1e-12:
+        return [0.0, pitch, np.arctan2(R[0, 1], R[1, 1])]
+    return [np.arctan2(R[2, 1], R[2, 2]), pitch, np.arctan2(R[1, 0], R[0, 0])]
+
+
 def _rpy_atan2(R):
     pitch = np.arctan2(-R[2, 0], np.hypot(R[0, 0], R[1, 0]))
     if R[0, 0] == 0 and R[1, 0] == 0:           # exactly locked: roll = 0
@@ -224,8 +232,9 @@ MISTAKES = [
     ("euler.rpy_from_matrix", _rpy_naive, "no lock branch"),
     ("euler.rpy_from_matrix", _rpy_snaps_near_lock, "snaps near lock"),
     ("euler.rpy_from_matrix", _rpy_lock_from_one_side(+1), "lock branch wrong at -90"),
-    ("euler.rpy_from_matrix", _rpy_lock_from_one_side(-1), "lock branch wrong at +90"),
+    ("euler.rpy_from_matrix", _rpy_lock_from_one_side(-1), "lock branch wrong at 90"),
     ("euler.rpy_from_matrix", _rpy_nan_at_lock, "nan at gimbal lock"),
+    ("euler.rpy_from_matrix", _rpy_lock_yaw_sign, "lock yaw sign"),
     ("axis_angle.rodrigues", lambda a, t: _rodrigues_hand(a, t).T, "transpose"),
     ("axis_angle.rodrigues", lambda a, t: _rodrigues_hand(a, np.deg2rad(t)), "degrees"),
     ("axis_angle.rodrigues", lambda a, t: _rodrigues_hand(a, t / 2), "half angle"),
@@ -267,8 +276,9 @@ MISTAKES = [
 
 
 def test_registry_lists_the_minimum_set():
+    """Every exercise has its alternative correct forms here (a new one cannot slip in without)."""
     ids = {e["id"] for e in ol.exercises()}
-    assert set(CORRECT) <= ids
+    assert set(CORRECT) == ids
     for e in ol.exercises():
         assert set(e) >= {"id", "notebook", "variable", "points", "kind"}
         assert e["kind"] in {"sympy", "function", "value"}
@@ -307,6 +317,18 @@ def test_registry_cannot_be_changed_from_a_notebook():
         "sympy", "matrix", "vector", "quaternion", "quaternion-exact", "rpy", "axis-angle"}
 
 
+def test_no_diagnosis_key_contains_the_plus_that_joins_two():
+    """'a+b' is how two mistakes named together are recorded (the gradebook, Gradescope's tags, the
+    report split it): a key with a '+' in it would be counted as two unknown ones."""
+    from orientlab.checker.exercises.base import diagnoses_named
+
+    for exercise_id, d in _every_diagnosis():
+        assert "+" not in d.key, (exercise_id, d.key)
+    for ex in REGISTRY.values():
+        for d in ex.diagnoses:
+            assert diagnoses_named(ex, d.key, d.message) == [d], (ex.id, d.key)
+
+
 def test_every_registered_diagnosis_has_a_mistake_test():
     covered = {(e, k) for e, _, k in MISTAKES}
     for ex in REGISTRY.values():
@@ -340,24 +362,70 @@ def test_hints_escalate_for_an_unnamed_mistake():
     third = ol.check("principal.rot_x", wrong)
     hints = REGISTRY["principal.rot_x"].hints
     assert first.diagnosis == "unknown"
-    assert not any(n.startswith("Hint") for n in first.notes)
+    assert not any(n.startswith(("Hint", "Stronger")) for n in first.notes)
     assert f"Hint: {hints[0]}" in second.notes
-    assert f"Hint: {hints[1]}" in third.notes
+    assert f"Stronger hint: {hints[1]}" in third.notes and f"Hint: {hints[0]}" not in third.notes
     assert ol.check("principal.rot_x", S.rot_x()).status == "correct"
 
 
+def _hint_notes(result):
+    return [n for n in result.notes if n.startswith(("Hint: ", "Stronger hint: "))]
+
+
 def test_hint_follows_the_named_mistake():
-    """The QR attempt gets the hint about QR, not the first hint of the exercise."""
+    """The QR attempt gets the hint about QR, not the first hint of the exercise; then the
+    stronger one about QR."""
     ex = REGISTRY["composition.normalize"]
     ol.check(ex.id, _gram_schmidt)
     second = ol.check(ex.id, _gram_schmidt)
     gram = next(d for d in ex.diagnoses if d.key == "gram-schmidt")
     assert second.diagnosis == "gram-schmidt"
-    assert f"Hint: {gram.hint}" in second.notes
-    third = ol.check(ex.id, _gram_schmidt)                        # a stronger one: more than before
-    stronger = next(n for n in third.notes if n.startswith("Hint: "))
-    assert stronger.startswith(f"Hint: {gram.hint}") and len(stronger) > len(f"Hint: {gram.hint}")
-    assert all(h in stronger for h in ex.hints if h != gram.hint)
+    assert _hint_notes(second) == [f"Hint: {gram.hint}"]
+    third = ol.check(ex.id, _gram_schmidt)
+    assert _hint_notes(third) == [f"Stronger hint: {gram.stronger_hint}"]
+    assert _hint_notes(ol.check(ex.id, _gram_schmidt)) == [f"Stronger hint: {gram.stronger_hint}"]
+
+
+def _every_diagnosis():
+    from orientlab.checker.symbolic_judge import LIST_OF_COLUMNS
+    return [(ex.id, d) for ex in REGISTRY.values() for d in ex.diagnoses] + \
+        [("principal.rot_x", LIST_OF_COLUMNS)]
+
+
+def test_every_diagnosis_has_two_hand_written_hint_levels():
+    """Notebook 00 promises a hint, then a stronger one: each named mistake has both, and they
+    differ; so has every exercise, for the mistakes no diagnosis names."""
+    for exercise_id, d in _every_diagnosis():
+        assert d.hint.strip() and d.stronger_hint.strip(), (exercise_id, d.key)
+        assert d.hint.strip() != d.stronger_hint.strip(), (exercise_id, d.key)
+    for ex in REGISTRY.values():
+        assert len(ex.hints) >= 2 and len({h.strip() for h in ex.hints}) == len(ex.hints), ex.id
+
+
+@pytest.mark.parametrize("exercise_id, answer, key", MISTAKES,
+                         ids=[f"{m[0]}-{m[2]}" for m in MISTAKES])
+def test_a_repeated_mistake_gets_its_hint_then_its_stronger_hint(exercise_id, answer, key):
+    """Through check(): no hint at the first wrong attempt, the named mistake's first level at the
+    second, its stronger level at the third (both, for two mistakes named together)."""
+    from orientlab.checker.exercises.base import diagnoses_named
+
+    first = ol.check(exercise_id, answer)
+    named = diagnoses_named(REGISTRY[exercise_id], first.diagnosis, first.message)
+    assert first.diagnosis == key and len(named) == len(key.split("+"))
+    assert _hint_notes(first) == []
+    assert _hint_notes(ol.check(exercise_id, answer)) == ["Hint: " + " And: ".join(d.hint for d in named)]
+    assert _hint_notes(ol.check(exercise_id, answer)) == [
+        "Stronger hint: " + " And: ".join(d.stronger_hint for d in named)]
+
+
+def test_a_list_of_columns_gets_its_own_hints_in_turn():
+    from orientlab.checker.symbolic_judge import LIST_OF_COLUMNS
+
+    cols = [list(S.rot_x()[:, j]) for j in range(3)]
+    results = [ol.check("principal.rot_x", cols) for _ in range(3)]
+    assert {r.diagnosis for r in results} == {"list of columns"}
+    assert [_hint_notes(r) for r in results] == [
+        [], [f"Hint: {LIST_OF_COLUMNS.hint}"], [f"Stronger hint: {LIST_OF_COLUMNS.stronger_hint}"]]
 
 
 @pytest.mark.parametrize("exercise_id", list(REGISTRY))

@@ -192,6 +192,15 @@ def rpy_lock_branch_from_plus_90(R):
     return np.arctan2(R[2, 1], R[2, 2]), pitch, np.arctan2(R[1, 0], R[0, 0])
 
 
+def rpy_lock_yaw_sign(R):
+    """The notebook's lock branch with yaw = atan2(r12, r22): the sign wrong only at +-90 degrees."""
+    c = np.hypot(R[0, 0], R[1, 0])
+    pitch = np.arctan2(-R[2, 0], c)
+    if c < 1e-12:
+        return 0.0, pitch, np.arctan2(R[0, 1], R[1, 1])
+    return np.arctan2(R[2, 1], R[2, 2]), pitch, np.arctan2(R[1, 0], R[0, 0])
+
+
 def rpy_wrong_for_steep_pitch(R):
     """Right except for pitch in (1.2, 1.5) rad, where the yaw sign is flipped."""
     r, p, y = ol.rpy_from_matrix(R)
@@ -237,7 +246,8 @@ MISTAKES = {
     "euler.rpy_from_matrix": [("locked below cos(pitch) 1e-5", rpy_snaps_below(1e-5)),
                               ("locked below cos(pitch) 1e-3", rpy_snaps_below(1e-3)),
                               ("yaw sign wrong for pitch in (1.2, 1.5)", rpy_wrong_for_steep_pitch),
-                              ("lock branch from the +90 matrix only", rpy_lock_branch_from_plus_90)],
+                              ("lock branch from the +90 matrix only", rpy_lock_branch_from_plus_90),
+                              ("yaw sign wrong in the lock branch", rpy_lock_yaw_sign)],
 }
 
 
@@ -388,3 +398,12 @@ def test_a_lock_branch_wrong_on_one_side_is_named_with_its_side():
     check = quiet_check("euler.rpy_from_matrix", rpy_lock_branch_from_plus_90)
     assert check.diagnosis == "lock branch wrong at -90", check.message
     assert "right at pitch = +90 degrees and wrong at -90" in check.message
+
+
+def test_a_yaw_sign_error_in_the_lock_branch_is_named_as_such_for_every_secret():
+    """Its own name, not 'no lock branch': in check() and at grading for every secret (the sweep
+    above requires the grader's name to be check()'s; this, that the name is the right one)."""
+    check, graded = _verdicts("euler.rpy_from_matrix", rpy_lock_yaw_sign)
+    assert check.diagnosis == "lock yaw sign", check.message
+    assert "with the wrong sign" in check.message
+    assert {r.diagnosis for r in graded} == {"lock yaw sign"}

@@ -123,7 +123,8 @@ def _single(ex, outputs, probes, refs, wrong):
 
 
 def _diagnose(ex, outputs, probes, refs, wrong):
-    """(key, message, diagnosis) for the mistake(s) that explain the outputs, or None.
+    """(key, message, diagnosis or the two diagnoses) for the mistake(s) that explain the
+    outputs, or None.
 
     One mistake first; then two: a repair and whatever explains the rest (degrees *and* no
     gimbal-lock branch), or two mistakes at different edges (NaN at the identity *and* wrong
@@ -137,7 +138,7 @@ def _diagnose(ex, outputs, probes, refs, wrong):
 
     def two(first, second):
         return (f"{first.key}+{second.key}", f"Two mistakes. {first.message} And: {second.message}",
-                first)
+                (first, second))
 
     for first in ex.diagnoses:
         if first.repair is None:

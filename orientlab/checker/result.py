@@ -96,19 +96,21 @@ class Result:
 
 
 def hint_for(ex, attempt: int, diag=None) -> str:
-    """The hint shown from the second wrong attempt on, stronger from the third: for a diagnosed
-    mistake its own hint, then that hint with the exercise's hints that differ from it; otherwise
-    the exercise's hints in turn."""
+    """The hint under a wrong answer: none at the first wrong attempt, the first level at the
+    second, the stronger level from the third on (notebook 00: "a hint follows, then a stronger
+    one").  For a named mistake (``diag``, or a tuple of the two named together) its own two
+    levels; otherwise the exercise's hints in turn."""
     if attempt < 2:
         return ""
-    if diag is not None and diag.hint:
-        if attempt == 2:
-            return "Hint: " + diag.hint
-        more = [h for h in ex.hints if h != diag.hint]
-        return "Hint: " + " ".join([diag.hint, *(f"And: {h}" for h in more)])
-    if not ex.hints:
+    strong = attempt >= 3
+    named = tuple(d for d in (diag if isinstance(diag, tuple) else (diag,)) if d is not None and d.hint)
+    if named:
+        texts = [(d.stronger_hint or d.hint) if strong else d.hint for d in named]
+    elif ex.hints:
+        texts = [ex.hints[min(attempt - 2, len(ex.hints) - 1)]]
+    else:
         return ""
-    return "Hint: " + ex.hints[min(attempt - 2, len(ex.hints) - 1)]
+    return ("Stronger hint: " if strong else "Hint: ") + " And: ".join(texts)
 
 
 def result(ex, status, message, diagnosis=None, notes=(), attempt=0, diag=None, review=None) -> Result:

@@ -41,6 +41,8 @@ LIST_OF_COLUMNS = Diagnosis(
              "wrote is a column: the matrix you gave is the transpose. Write the rows, or build it "
              "with sp.Matrix.hstack(col1, col2, col3)."),
     hint="sp.Matrix([[a, b, c], ...]) takes rows: the first inner list is the first row.",
+    stronger_hint="Write each inner list as a row (what you wrote as columns, turned), or build the "
+                  "matrix with sp.Matrix.hstack(col1, col2, col3).",
     label="inner lists written as columns (sp.Matrix reads rows)")
 
 def _shown(name: str) -> str:

@@ -126,20 +126,31 @@ EXERCISES = [
             Diagnosis("unnormalised axis",
                       "Right for a unit axis, wrong for a longer or shorter one: normalise the axis "
                       "first (v = axis / |axis|).", variant=_rodrigues_raw_axis,
-                      hint="v = axis / np.linalg.norm(axis)", label=AXIS_NOT_NORMALISED),
+                      hint="Rodrigues' formula needs a unit vector v: is your axis of length 1 for "
+                           "every input?",
+                      stronger_hint="Start with v = axis / np.linalg.norm(axis) and use v, not axis, "
+                                    "in v v^T and in v^.",
+                      label=AXIS_NOT_NORMALISED),
             Diagnosis("transpose",
                       "This is the transpose: the rotation by -angle. Check the sign of the "
                       "sin(φ) v^ term and your hat matrix.", repair=lambda o, *a: o.T,
                       hint="v^ x = v × x: the hat matrix of e_z sends e_x to e_y.",
+                      stronger_hint="The lecture's v^ is [[0, -v3, v2], [v3, 0, -v1], [-v2, v1, 0]] and "
+                                    "its term is + sin(φ) v^: check the signs of your hat matrix and "
+                                    "of the sin term.",
                       label="sign of the sin(φ) term flipped: the rotation by -φ"),
             degrees_input(ol.matrix_from_axis_angle),
             Diagnosis("half angle",
                       "You rotated by half the angle: φ / 2 belongs in the quaternion, not in "
                       "Rodrigues' formula.", variant=lambda a, t: ol.matrix_from_axis_angle(a, t / 2),
                       hint="cos(φ) and sin(φ), with the full angle.",
+                      stronger_hint="R = cos(φ) 1 + (1 - cos(φ)) v v^T + sin(φ) v^ with φ itself: "
+                                    "remove the / 2 (the half angle belongs to the quaternion).",
                       label="half the angle in Rodrigues' formula"),
         ),
-        hints=("R = cos(φ) 1 + (1 - cos(φ)) v v^T + sin(φ) v^, with v a unit vector.",),
+        hints=("The lecture's axis-angle slide builds R from v and φ in three terms: one along the "
+               "identity, one along v v^T, one along v^ (with v a unit vector).",
+               "R = cos(φ) 1 + (1 - cos(φ)) v v^T + sin(φ) v^, with v a unit vector."),
     ),
     Exercise(
         id="axis_angle.from_matrix", notebook="05-axis-angle", variable="axis_angle_of", points=2,
@@ -155,29 +166,44 @@ EXERCISES = [
                       "one (e.g. [1, 0, 0]) when the angle is 0.",
                       test=nan_at("identity"), where=tagged("identity"),
                       hint="Test for φ == 0 (or a tiny sin φ) before dividing by it.",
+                      stronger_hint="When tr R = 3 (φ = 0) return a unit axis such as [1, 0, 0] with "
+                                    "angle 0, before dividing R - R^T by 2 sin(φ).",
                       label="returns NaN at angle 0"),
             Diagnosis("nan at pi",
                       "Your function returns NaN (or inf) at angle π: there R - R^T = 0, so "
                       "dividing by sin(φ) fails. At φ = π, R + 1 = 2 v v^T: its largest "
                       "column is along the axis.", test=nan_at("pi"), where=tagged("pi"),
-                      hint="At φ = π, R = 2 v v^T - 1: the largest column of R + 1 points along v.",
+                      hint="At φ = π, R - R^T = 0: the axis has to come from the symmetric part of "
+                           "R there.",
+                      stronger_hint="At φ = π, R + 1 = 2 v v^T: take its column with the largest "
+                                    "diagonal entry and divide it by its length.",
                       label="returns NaN at angle π"),
             Diagnosis("wrong at pi",
                       "Right for ordinary rotations, wrong at (or very near) angle π: there "
                       "R - R^T is almost 0, so (R - R^T) / (2 sin φ) is rounding noise. Use the "
                       "symmetric part there: R + R^T - 2 cos(φ) 1 = 2 (1 - cos φ) v v^T.",
                       test=wrong_at("pi"), where=tagged("pi"),
-                      hint="At φ = π, R = 2 v v^T - 1: the largest column of R + 1 points along v.",
+                      hint="Near φ = π, sin(φ) is tiny and (R - R^T) / (2 sin φ) is mostly rounding "
+                           "noise.",
+                      stronger_hint="For φ near π (π - φ below 1e-3, say) take the axis from "
+                                    "B = (R + R^T) / 2 - cos(φ) 1 = (1 - cos φ) v v^T: its column with "
+                                    "the largest diagonal entry, normalised, with the sign of "
+                                    "vee(R - R^T).",
                       label="wrong at or near angle π"),
             Diagnosis("unnormalised axis",
                       "Your axis is not a unit vector (sin(φ) v or 2 sin(φ) v, say): divide it by "
                       "its length.", repair=_normalise_axis,
-                      hint="axis / np.linalg.norm(axis)", label="returned axis not of unit length"),
+                      hint="The axis you return must have length 1.",
+                      stronger_hint="Divide it by its length before you return it: "
+                                    "axis / np.linalg.norm(axis).",
+                      label="returned axis not of unit length"),
             degrees_output("Your angle is in degrees; the workbook works in radians.", which=3),
             Diagnosis("transpose",
                       "This is the axis-angle of R^T, the inverse rotation: check the sign of "
                       "your (R - R^T) term.", repair=_transpose_axis_angle,
                       hint="R - R^T = 2 sin(φ) v^: its (3, 2) entry is 2 sin(φ) v1.",
+                      stronger_hint="v = [r32 - r23, r13 - r31, r21 - r12] / (2 sin φ): check the "
+                                    "order of each subtraction.",
                       label="the axis-angle of the inverse rotation (R^T)"),
         ),
         hints=("tr R = 1 + 2 cos(φ) and R - R^T = 2 sin(φ) v^.",

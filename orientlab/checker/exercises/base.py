@@ -18,6 +18,10 @@ A :class:`Diagnosis` recognises a misconception in one of three ways:
   (probe tags) it explains only the wrong outputs at those probes, so two such mistakes (NaN at
   the identity *and* wrong at pi) are named together.
 
+Each diagnosis has two hint levels, shown on successive wrong attempts in the notebook (notebook 00
+promises "a hint follows, then a stronger one"): ``hint`` says where to look, ``stronger_hint``
+names the formula or the line to change.  Neither prints the reference answer.
+
 Each diagnosis has a ``key`` (a short tag: the gradebook, Gradescope's tags) and a ``label``: the
 mistake in plain words, as the class report names it.  Two diagnoses share a label when they are
 the same misconception (signs of the sines swapped in R_x and in the factors of R_rpy); they get
@@ -94,8 +98,9 @@ class Diagnosis:
     test: Callable | None = None       # (outputs, probes, wrong) -> bool
     raw: bool = False                  # variant compared with a result of the wrong shape
     where: frozenset = frozenset()     # test: the probe tags whose wrong outputs it explains
-    hint: str = ""
+    hint: str = ""                     # the first hint: where to look
     label: str = ""                    # the mistake in plain words (the class report's name for it)
+    stronger_hint: str = ""            # the second: the formula, or the line to change
 
 
 @dataclass(frozen=True)
@@ -113,7 +118,7 @@ class Exercise:
     probes: Callable | None = None      # () -> the public probes
     draw: Callable | None = None        # (rng) -> args of one random input (hidden inputs)
     diagnoses: tuple = ()
-    hints: tuple = ()
+    hints: tuple = ()                # for a mistake no diagnosis names: a hint, then a stronger one
     notes_if_negated: str = ""
     accept: Callable | None = None   # value exercises: any answer with accept(output) is correct
     depends_on: tuple = ()           # answer variables of other exercises this one calls
@@ -287,40 +292,46 @@ def diagnoses_named(ex: Exercise, diagnosis: str, message: str) -> list[Diagnosi
 
 # --- factories for the recurring mistakes ----------------------------------------------------
 
-def transposed_output(message, hint="", label=""):
+def transposed_output(message, hint="", label="", stronger_hint=""):
     """The student's matrix is the transpose of the answer (R_ba for R_ab)."""
-    return Diagnosis("transpose", message, repair=lambda o, *a: o.T, hint=hint, label=label)
+    return Diagnosis("transpose", message, repair=lambda o, *a: o.T, hint=hint, label=label,
+                     stronger_hint=stronger_hint)
 
 
 def degrees_output(message="Your angles are in degrees; the workbook works in radians.",
-                   which=slice(None), hint=""):
+                   which=slice(None)):
     """The student's angles (``which`` entries of the output) are in degrees."""
     def repair(o, *args):
         o = o.copy()
         o[which] = np.deg2rad(o[which])
         return o
     return Diagnosis("degrees", message, repair=repair,
-                     hint=hint or "np.arctan2 and friends return radians; do not convert.",
+                     hint="np.arctan2 and friends return radians; do not convert.",
+                     stronger_hint="Remove the np.degrees / np.rad2deg (or the * 180 / pi) from the "
+                                   "angles you return.",
                      label=RETURNS_DEGREES)
 
 
 def degrees_input(reference, message="Your function treats the angle as degrees; angles are in "
-                  "radians.", hint="np.sin and np.cos take radians: no np.radians / np.deg2rad."):
+                  "radians."):
     """The student's function converts its (radian) angle input as if it were degrees."""
     return Diagnosis("degrees", message, variant=lambda axis, angle: reference(axis, np.deg2rad(angle)),
-                     hint=hint, label=READS_DEGREES)
+                     hint="np.sin and np.cos take radians: the angle needs no conversion.",
+                     stronger_hint="Remove the np.radians / np.deg2rad (or the * pi / 180) applied to "
+                                   "the angle: use the angle as it is given.",
+                     label=READS_DEGREES)
 
 
-def scalar_last_output(message, hint="Scalar first: q = [q0, q1, q2, q3] with q0 = cos(phi/2)."):
+def scalar_last_output(message):
     """The student's quaternion is scalar-last [x, y, z, w]."""
-    return Diagnosis("scalar-last", message, repair=lambda o, *a: np.r_[o[3], o[:3]], hint=hint,
+    return Diagnosis("scalar-last", message, repair=lambda o, *a: np.r_[o[3], o[:3]],
+                     hint="Scalar first: q = [q0, q1, q2, q3] with q0 = cos(φ/2).",
+                     stronger_hint="Put the real part first in the array you return: "
+                                   "[cos(φ/2), then the three entries of sin(φ/2) v], not the "
+                                   "vector part first.",
                      label=SCALAR_LAST)
 
 
-def reversed_order(message, variant, hint="", label=""):
-    return Diagnosis("reversed order", message, variant=variant, hint=hint, label=label)
-
-
-def float_args(*args):
-    """Probe arguments as float arrays (lists and arrays), other values unchanged."""
-    return tuple(np.asarray(a, dtype=float) if isinstance(a, (list, np.ndarray)) else a for a in args)
+def reversed_order(message, variant, hint="", label="", stronger_hint=""):
+    return Diagnosis("reversed order", message, variant=variant, hint=hint, label=label,
+                     stronger_hint=stronger_hint)

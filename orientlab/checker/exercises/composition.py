@@ -115,19 +115,27 @@ EXERCISES = [
                       "This maps the other way: R_ab^T x = R_ba x takes a point from frame a to "
                       "frame b. (x @ R is the same as R^T x.) Use x^a = R_ab x^b.",
                       variant=lambda R, x: R.T @ x, label="maps the point the wrong way (R^T x)",
-                      hint="The source frame is the right index of R_ab: x_b goes on the right."),
+                      hint="The source frame is the right index of R_ab: x_b goes on the right.",
+                      stronger_hint="The lecture's x^a = R_ab x^b: write `R_ab @ x_b`, with neither "
+                                    "`x_b @ R_ab` nor `R_ab.T`."),
             Diagnosis("elementwise product",
                       "`*` multiplies entry by entry (R_ab * x_b is a 3x3 array); use the matrix "
                       "product `R_ab @ x_b`.", variant=lambda R, x: R * x, raw=True,
                       label=ENTRYWISE_PRODUCT,
-                      hint="`@` is the matrix product in numpy; `*` is entry by entry."),
+                      hint="`@` is the matrix product in numpy; `*` is entry by entry.",
+                      stronger_hint="Replace `*` by `@`: `R_ab @ x_b` is the lecture's "
+                                    "x^a = R_ab x^b, a 3-vector."),
             Diagnosis("elementwise product",
                       "`*` multiplies entry by entry; summing (R * x) over its rows is not R x. Use "
                       "the matrix product `R_ab @ x_b`.",
                       variant=lambda R, x: (R * x).sum(axis=0), label=ENTRYWISE_PRODUCT,
-                      hint="`@` is the matrix product in numpy; `*` is entry by entry."),
+                      hint="`@` is the matrix product in numpy; `*` is entry by entry.",
+                      stronger_hint="Replace the `*` and the sum by one matrix product: "
+                                    "`R_ab @ x_b` (row i of R_ab times x_b gives entry i)."),
         ),
-        hints=("The source frame is the right index of R_ab.",),
+        hints=("The source frame is the right index of R_ab.",
+               "The lecture's action on points: x^a = R_ab x^b, the matrix times the point with "
+               "numpy's matrix product `@`."),
     ),
     Exercise(
         id="composition.compose", notebook="03-points-and-composition", variable="compose", points=1,
@@ -139,21 +147,33 @@ EXERCISES = [
                            "R_ac = R_ab R_bc, the inner indices (b, b) are equal.",
                            variant=lambda A, B: B @ A,
                            hint="Indices pair up: destination, intermediate, source.",
+                           stronger_hint="x^a = R_ab R_bc x^c: return `R_ab @ R_bc`, with R_ab on "
+                                         "the left.",
                            label="product in the reversed order (R_bc R_ab)"),
             Diagnosis("elementwise product",
                       "This is the elementwise product: `*` multiplies numpy arrays entry by "
                       "entry. Use the matrix product `@`.", variant=lambda A, B: A * B,
                       label=ENTRYWISE_PRODUCT,
-                      hint="`@` is the matrix product in numpy; `*` is entry by entry."),
+                      hint="`@` is the matrix product in numpy; `*` is entry by entry.",
+                      stronger_hint="Replace `*` by `@`: R_ac = `R_ab @ R_bc` is the matrix "
+                                    "product."),
             transposed_output("The result is the transpose (inverse) of R_ac: that is R_ca = R_ac^T.",
                               hint="R_ac takes points from frame c to frame a.",
+                              stronger_hint="Do not transpose the product: return `R_ab @ R_bc` "
+                                            "itself (its transpose is R_ca).",
                               label="the inverse of the product (R_ca for R_ac)"),
             Diagnosis("transpose",
                       "One factor is transposed: R_ab^T = R_ba goes the other way.",
-                      variant=lambda A, B: A.T @ B, label="one factor transposed (R_ba for R_ab)"),
+                      variant=lambda A, B: A.T @ B, label="one factor transposed (R_ba for R_ab)",
+                      hint="R_ab already takes points from frame b to frame a: use it as it is.",
+                      stronger_hint="Drop the `.T` on R_ab: R_ac = `R_ab @ R_bc`, each factor as "
+                                    "given."),
             Diagnosis("transpose",
                       "One factor is transposed: R_bc^T = R_cb goes the other way.",
-                      variant=lambda A, B: A @ B.T, label="one factor transposed (R_ba for R_ab)"),
+                      variant=lambda A, B: A @ B.T, label="one factor transposed (R_ba for R_ab)",
+                      hint="R_bc already takes points from frame c to frame b: use it as it is.",
+                      stronger_hint="Drop the `.T` on R_bc: R_ac = `R_ab @ R_bc`, each factor as "
+                                    "given."),
         ),
         hints=("Write x^a = R_ab x^b and x^b = R_bc x^c, and substitute.",
                "Indices pair up: destination, intermediate, source."),
@@ -173,34 +193,49 @@ EXERCISES = [
                       "and pushes the error into the others. The nearest rotation is the SVD's "
                       "U diag(1, 1, det(U V^T)) V^T.", test=_qr_reflection,
                       hint="QR gives an orthonormal Q, but neither det +1 nor the nearest rotation.",
+                      stronger_hint="Use the SVD instead of QR: U, S, Vt = np.linalg.svd(M), then "
+                                    "U @ np.diag([1, 1, d]) @ Vt with d = np.linalg.det(U @ Vt).",
                       label="QR or Gram-Schmidt: a reflection, and not the nearest"),
             Diagnosis("reflection",
                       "For one input your result has det = -1: it is a reflection, not a rotation. "
                       "That is what the lecture's U V^T gives when det(U V^T) = -1; use "
                       "U diag(1, 1, det(U V^T)) V^T.", test=_reflection_output,
                       hint="Check np.linalg.det of your result for an input close to a reflection.",
+                      stronger_hint="Put d = np.linalg.det(U @ Vt) between the factors: "
+                                    "U @ np.diag([1, 1, d]) @ Vt, the lecture's U V^T with the det "
+                                    "fix.",
                       label="a reflection: U V^T without the det fix"),
             Diagnosis("not orthonormal",
                       "Your result is not orthonormal (R^T R is not the identity), so it is not "
                       "a rotation. Take the SVD M = U S V^T and drop S.", test=not_orthonormal,
                       label=NOT_ORTHONORMAL,
-                      hint="np.linalg.svd(M) returns U, S and V^T (already transposed)."),
+                      hint="np.linalg.svd(M) returns U, S and V^T (already transposed).",
+                      stronger_hint="The nearest rotation drops S: from U, S, Vt = "
+                                    "np.linalg.svd(M) return U @ np.diag([1, 1, d]) @ Vt with "
+                                    "d = np.linalg.det(U @ Vt)."),
             Diagnosis("V for V^T",
                       "You transposed V^T once more: np.linalg.svd returns U, S and V^T (already "
                       "transposed), so the nearest rotation is U diag(1, 1, d) Vt, not U ... Vt.T.",
                       variant=_svd_v_not_vt, label="V^T transposed once too often (Vt.T)",
-                      hint="U, S, Vt = np.linalg.svd(M): Vt is V^T."),
+                      hint="U, S, Vt = np.linalg.svd(M): Vt is V^T.",
+                      stronger_hint="Replace `Vt.T` by `Vt` in your product: "
+                                    "U @ np.diag([1, 1, d]) @ Vt."),
             Diagnosis("gram-schmidt",
                       "Your result is a rotation, but not the nearest one: Gram-Schmidt (or QR) keeps "
                       "the first column's direction and pushes the whole error into the others. The "
                       "SVD spreads it: U diag(1, 1, det(U V^T)) V^T.", variant=_gram_schmidt,
                       label="Gram-Schmidt or QR: a rotation, not the nearest",
-                      hint="The nearest rotation comes from the SVD, not from QR."),
+                      hint="The nearest rotation comes from the SVD, not from QR.",
+                      stronger_hint="Replace the Gram-Schmidt (or QR) steps by the SVD: U, S, Vt = "
+                                    "np.linalg.svd(M), then U @ np.diag([1, 1, d]) @ Vt with "
+                                    "d = np.linalg.det(U @ Vt)."),
             Diagnosis("not nearest",
                       "Your result is a rotation, but not the nearest one to M. The SVD gives the "
                       "nearest: U diag(1, 1, det(U V^T)) V^T.", test=_rotation_not_nearest,
                       label="a rotation, but not the nearest one",
-                      hint="The nearest rotation comes from the SVD: M = U S V^T."),
+                      hint="The nearest rotation comes from the SVD: M = U S V^T.",
+                      stronger_hint="Keep U and V^T of M's own SVD and replace S by "
+                                    "diag(1, 1, det(U V^T)); rotate or scale nothing afterwards."),
         ),
         hints=("np.linalg.svd(M) returns U, S and V^T (already transposed).",
                "Check np.linalg.det of your result for an input close to a reflection."),

@@ -134,13 +134,44 @@ def _one_side_wrong(sign: int) -> Diagnosis:
                      ("roll - yaw", "[[0, sin(r - y), cos(r - y)], [0, cos(r - y), -sin(r - y)], "
                       "[-1, 0, 0]]"))
     return Diagnosis(
-        f"lock branch wrong at {there}",
+        f"lock branch wrong at {sign * 90}",          # a key has no "+": it joins two keys
         f"Your lock branch is right at pitch = {other} degrees and wrong at {there}: on that side "
         f"only {combo} is determined, and R = {matrix}. Take yaw from entries whose meaning is the "
         "same on both sides (with roll = 0, yaw = atan2(-r12, r22)), or branch on the sign of r31.",
         test=_only_at(SIDE[sign]), where=tagged(SIDE[sign]),
         hint=f"Write R = Rz(y) Ry({there} degrees) Rx(r) out by hand: which entries hold the angle?",
+        stronger_hint="r12 and r22 mean the same on both sides of the lock; r13 and r23 change sign "
+                      "with the side. With roll = 0, yaw = atan2(-r12, r22) at +90 and at -90 "
+                      "degrees.",
         label=f"lock branch wrong at pitch {there} degrees")
+
+
+def _yaw_sign_at_lock(outputs, probes, wrong):
+    """Some output at an exact-lock probe is wrong, and every wrong output at or next to the lock
+    (where a lock branch is taken) is right with its roll and yaw negated, the pitch unchanged:
+    the one combination the lock leaves, roll - yaw or roll + yaw, has the wrong sign
+    (yaw = atan2(r12, r22) for atan2(-r12, r22) in the lock branch, say)."""
+    at = [(o, p) for o, p, w in zip(outputs, probes, wrong, strict=True)
+          if w and p.tags & {"exact lock", "near lock"}]
+    return any("exact lock" in p.tags for _, p in at) and all(
+        np.isfinite(o).all() and ol.angle_between(ol.matrix_from_rpy(-o[0], o[1], -o[2]),
+                                                  p.args[0]) <= (p.tol or 1e-8)
+        for o, p in at)
+
+
+LOCK_YAW_SIGN = Diagnosis(
+    "lock yaw sign",
+    "Right away from gimbal lock, wrong exactly at it: your pitch is right there, but the roll and "
+    "yaw your lock branch returns are those of R with their signs changed (negate both and they "
+    "rebuild R). At the lock only roll - yaw (pitch +90 degrees) or roll + yaw (-90 degrees) is "
+    "determined, and your lock branch gets it with the wrong sign.",
+    test=_yaw_sign_at_lock, where=tagged("exact lock", "near lock"),
+    hint="With roll = 0, write out r12 and r22 of Rz(yaw) Ry(±90 degrees): which sign does sin(yaw) "
+         "have there, and which does your atan2 assume?",
+    stronger_hint="With roll = 0 at the lock, r12 = -sin(yaw) and r22 = cos(yaw) on both sides: "
+                  "yaw = atan2(-r12, r22). Change the sign of the first argument of the atan2 in your "
+                  "lock branch.",
+    label="yaw sign wrong in the lock branch")
 
 
 def _euler_xyz(R):
@@ -168,31 +199,42 @@ EXERCISES = [
                            variant=lambda: (lambda S: S.rot_x(S.theta1) * S.rot_y(S.theta2)
                                             * S.rot_z(S.theta3))(_sym()),
                            hint="The rightmost factor acts first on a point: roll, then pitch, then yaw.",
+                           stronger_hint="The lecture's sequence: R = Rz(θ3) Ry(θ2) Rx(θ1), with Rz on "
+                                         "the left and Rx on the right of your product.",
                            label=FIXED_AXES),
             Diagnosis("swapped angles",
                       "Roll and yaw are swapped: θ1 (roll) belongs to Rx and θ3 (yaw) to Rz.",
                       variant=lambda: (lambda S: S.rot_z(S.theta1) * S.rot_y(S.theta2)
                                        * S.rot_x(S.theta3))(_sym()),
                       hint="θ1 = roll about x, θ2 = pitch about y, θ3 = yaw about z.",
+                      stronger_hint="Give S.theta1 to the rotation about x and S.theta3 to the rotation "
+                                    "about z; the order of the factors stays Rz Ry Rx.",
                       label=ROLL_YAW_SWAPPED),
             Diagnosis("transpose",
                       "This is the transpose (inverse) of the roll-pitch-yaw matrix: the product "
                       "of the three transposed factors in the reversed order.",
                       variant=lambda: _sym().rpy_matrix().T,
-                      hint="Multiply Rz(θ3) * Ry(θ2) * Rx(θ1), in that order.",
+                      hint="Each factor rotates by +θi, and the product itself is not transposed.",
+                      stronger_hint="Build Rz(θ3) * Ry(θ2) * Rx(θ1) with no .T anywhere: "
+                                    "(Rz Ry Rx)^T = Rx^T Ry^T Rz^T is the inverse rotation.",
                       label="the inverse matrix (R^T of roll-pitch-yaw)"),
             Diagnosis("degrees",
                       "This is the roll-pitch-yaw matrix of θ1, θ2, θ3 read as degrees: they are "
                       "radians already (sympy's sin and cos take radians), so use S.rot_x(S.theta1) "
                       "etc. with no pi/180 (sp.rad) inside.",
                       variant=lambda: in_degrees(_sym().rpy_matrix(), ("theta1", "theta2", "theta3")),
-                      label=RADIANS_AGAIN, hint="S.theta1, S.theta2 and S.theta3 are in radians."),
+                      label=RADIANS_AGAIN, hint="S.theta1, S.theta2 and S.theta3 are in radians.",
+                      stronger_hint="Remove every pi/180 and sp.rad(...): pass S.theta1, S.theta2 and "
+                                    "S.theta3 to the rotations as they are."),
             Diagnosis("transposed factors",
                       "Each of your principal rotations is transposed (the rotation by -θ): check "
                       "the signs of the sines in R_x, R_y and R_z first.",
                       variant=lambda: (lambda S: S.rot_z(S.theta3).T * S.rot_y(S.theta2).T
                                        * S.rot_x(S.theta1).T)(_sym()),
-                      hint="Check your R_x, R_y and R_z against notebook 02.", label=SINES_SWAPPED),
+                      hint="Check your R_x, R_y and R_z against notebook 02.", label=SINES_SWAPPED,
+                      stronger_hint="In R_x the entry (3, 2) is +sin θ (e_y tips towards e_z), in R_y "
+                                    "the entry (1, 3), in R_z the entry (2, 1): fix the signs of the "
+                                    "sines in each factor, or use S.rot_x, S.rot_y and S.rot_z."),
         ),
         hints=("Multiply the three principal rotations; sympy does the algebra.",
                "The rightmost factor acts first on a point: roll, then pitch, then yaw."),
@@ -211,23 +253,35 @@ EXERCISES = [
                       "correct, so set one of them (e.g. roll = 0) and solve for the other with atan2.",
                       test=nan_at("exact lock", "near lock"), where=tagged("exact lock", "near lock"),
                       hint="At gimbal lock r11 = r21 = r32 = r33 = 0: atan2(0, 0) tells you nothing.",
+                      stronger_hint="Before the general formulas, test cos(pitch) = hypot(r11, r21) "
+                                    "against a tiny number (1e-12); there return roll = 0 and "
+                                    "yaw = atan2(-r12, r22).",
                       label="returns NaN at gimbal lock"),
             Diagnosis("swapped angles",
                       "You returned (yaw, pitch, roll); the order asked for is (roll, pitch, yaw).",
-                      repair=_swap, hint="Return roll first: (θ1, θ2, θ3).", label=ROLL_YAW_SWAPPED),
+                      repair=_swap, hint="Return roll first: (θ1, θ2, θ3).", label=ROLL_YAW_SWAPPED,
+                      stronger_hint="Your return line gives (yaw, pitch, roll): swap its first and last "
+                                    "values, return roll, pitch, yaw."),
             degrees_output(),
             Diagnosis("transpose",
                       "These are the angles of R^T (the inverse rotation): check which entries "
                       "hold -sin(pitch), and the signs in your atan2 calls.",
                       variant=lambda R: _rpy(R.T),
                       hint="r31 = -sin(θ2), r32 = sin(θ1) cos(θ2), r21 = cos(θ2) sin(θ3).",
+                      stronger_hint="roll = atan2(r32, r33) and yaw = atan2(r21, r11) (R[2, 1], R[2, 2], "
+                                    "R[1, 0], R[0, 0]): you read the mirrored entries (r23, r12, ...) "
+                                    "or the opposite sign of r31.",
                       label="the angles of the inverse rotation (R^T)"),
             Diagnosis("intrinsic vs extrinsic",
                       "You decomposed R as Rx(roll) Ry(pitch) Rz(yaw), the other order (the same "
                       "rotations about the fixed axes instead of the moving ones). Roll-pitch-yaw "
                       "is R = Rz(yaw) Ry(pitch) Rx(roll): r31 = -sin(pitch).",
                       variant=_euler_xyz, hint="In Rz Ry Rx the entry r31 is -sin(θ2).",
+                      stronger_hint="For R = Rz(yaw) Ry(pitch) Rx(roll): pitch from r31 = -sin(pitch), "
+                                    "roll from r32 and r33, yaw from r21 and r11 (not the XYZ "
+                                    "sequence's r13, r23 and r12).",
                       label=FIXED_AXES),
+            LOCK_YAW_SIGN,
             *[_one_side_wrong(sign) for sign in (-1, +1)],
             Diagnosis("no lock branch",
                       "Right away from gimbal lock, wrong exactly at it (pitch = ±90 degrees with "
@@ -236,8 +290,11 @@ EXERCISES = [
                       "and the matrix you return is not R. At the lock set roll = 0 and take yaw "
                       "from the entries that still hold it (r12, r22).",
                       test=wrong_at("exact lock"), where=tagged("exact lock"),
-                      hint="At pitch = +90 degrees, R = [[0, sin(r - y), cos(r - y)], "
-                           "[0, cos(r - y), -sin(r - y)], [-1, 0, 0]].",
+                      hint="At gimbal lock r11 = r21 = r32 = r33 = 0 exactly, and atan2(0, 0) = 0: "
+                           "that roll and yaw do not rebuild R. The lock needs a branch of its own.",
+                      stronger_hint="Branch on hypot(r11, r21) < 1e-12 (cos(pitch) = 0): there return "
+                                    "roll = 0 and yaw = atan2(-r12, r22), right at +90 and at -90 "
+                                    "degrees.",
                       label="no special case exactly at gimbal lock"),
             Diagnosis("snaps near lock",
                       "Right at gimbal lock and away from it, wrong close to it (pitch near, not at, "
@@ -246,6 +303,9 @@ EXERCISES = [
                       "when cos(pitch) is exactly 0 (or use atan2 throughout).",
                       test=wrong_at("near lock"), where=tagged("near lock"),
                       hint="Pitch from atan2(-r31, sqrt(r11^2 + r21^2)) is accurate next to the lock.",
+                      stronger_hint="Make the threshold of your lock branch tiny (cos(pitch) < 1e-12, "
+                                    "not 1e-6 or more): next to the lock the general atan2 formulas "
+                                    "are still accurate.",
                       label="treats near gimbal lock as locked"),
         ),
         hints=("r31 = -sin(θ2); use atan2 on pairs of entries for θ1 and θ3.",

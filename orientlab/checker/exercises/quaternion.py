@@ -103,27 +103,38 @@ EXERCISES = [
             reversed_order("You computed q p, not p q: the Hamilton product is not commutative "
                            "(the sign of the cross-product term decides).",
                            variant=lambda p, q: ol.quat_multiply(q, p),
-                           hint="The vector part is p0 q + q0 p + p × q: p comes first in the cross "
-                                "product.",
+                           hint="The Hamilton product is not commutative: which of p and q comes "
+                                "first in its cross-product term?",
+                           stronger_hint="p q = (p0 q0 - p·q, p0 q + q0 p + p × q): "
+                                         "np.cross(p[1:], q[1:]), with p first.",
                            label="product in the reversed order (q p for p q)"),
             Diagnosis("scalar-last",
                       "You read the quaternions scalar-last [x, y, z, w]; in this workbook they are "
                       "scalar-first [q0, q1, q2, q3] with q0 the real part.",
-                      variant=_quat_multiply_xyzw, hint="p[0] is the real part p0.", label=SCALAR_LAST),
+                      variant=_quat_multiply_xyzw, hint="p[0] is the real part p0.", label=SCALAR_LAST,
+                      stronger_hint="Read p0, p1, p2, p3 = p (and q alike): the scalar is index 0 and "
+                                    "the vector part is p[1:]; return the scalar first too."),
             Diagnosis("elementwise product",
                       "This is the elementwise product of the arrays; the Hamilton product mixes "
                       "components: (p0 q0 - p·q, p0 q + q0 p + p × q).",
                       variant=lambda p, q: p * q,
-                      hint="`*` on numpy arrays multiplies entry by entry.", label=ENTRYWISE_PRODUCT),
+                      hint="`*` on numpy arrays multiplies entry by entry.", label=ENTRYWISE_PRODUCT,
+                      stronger_hint="Write the product out: scalar p0 q0 - p·q, vector "
+                                    "p0 q + q0 p + p × q (np.dot and np.cross on p[1:] and q[1:])."),
             Diagnosis("normalised product",
                       "Right for unit quaternions, but you normalised the result: the Hamilton "
                       "product of quaternions that are not of unit length is not of unit length "
                       "(|p q| = |p| |q|). Normalise where a rotation needs it, not in the product.",
                       test=_normalised_product, where=tagged("non-unit"),
-                      hint="Return the product as it is.", label="normalised the product"),
+                      hint="|p q| = |p| |q|: the product of quaternions not of unit length is not of "
+                           "unit length either.",
+                      stronger_hint="Remove the division by the norm (or quat_normalize) from your "
+                                    "quat_mult: return the product as it is.",
+                      label="normalised the product"),
         ),
         hints=("Expand (p0 + p1 i + p2 j + p3 k)(q0 + q1 i + q2 j + q3 k) with ij = k, jk = i, "
-               "ki = j and ji = -k, ...",),
+               "ki = j and ji = -k, ...",
+               "p q = (p0 q0 - p·q, p0 q + q0 p + p × q), with the scalar first: p = [p0, p1, p2, p3]."),
     ),
     Exercise(
         id="quaternion.rotate", notebook="06-unit-quaternions", variable="rotate_point", points=2,
@@ -137,13 +148,20 @@ EXERCISES = [
                       "You computed q* p q, which rotates the other way (by q*): the rotation of "
                       "x^b to x^a is p^a = q p^b q*.",
                       variant=lambda q, x: ol.quat_rotate(ol.quat_conjugate(q), x),
-                      hint="q first, then p, then q*.", label=Q_STAR_P_Q),
+                      hint="q first, then p, then q*.", label=Q_STAR_P_Q,
+                      stronger_hint="Compute quat_mult(quat_mult(q, p), q_conj) with p = [0, x, y, z] "
+                                    "and q_conj = [q0, -q1, -q2, -q3]: the conjugate goes on the "
+                                    "right."),
             Diagnosis("scalar-last",
                       "You read q scalar-last [x, y, z, w]; in this workbook q0 (the first entry) is "
                       "the scalar.", variant=lambda q, x: ol.quat_rotate(ol.quat_from_xyzw(q), x),
-                      hint="q[0] is the real part.", label=SCALAR_LAST),
+                      hint="q[0] is the real part.", label=SCALAR_LAST,
+                      stronger_hint="Use q as it is, q = [q0, q1, q2, q3] with q0 the real part, and "
+                                    "put the point's zero first too: p = [0, x, y, z]."),
         ),
-        hints=("Embed x as p = (0, x), compute q p q* with your quat_mult and return the vector part.",),
+        hints=("Embed x as p = (0, x), compute q p q* with your quat_mult and return the vector part.",
+               "p = [0, x, y, z] and q* = [q0, -q1, -q2, -q3]; the answer is entries 1, 2, 3 of "
+               "quat_mult(quat_mult(q, p), q*)."),
     ),
     Exercise(
         id="quaternion.to_matrix", notebook="06-unit-quaternions", variable="R_q", points=2,
@@ -157,11 +175,17 @@ EXERCISES = [
                       "This is the transpose: the matrix of q* (the inverse rotation), which is what "
                       "q* p q gives. The rotation is p -> q p q*.",
                       variant=lambda: _sym().quat_to_matrix().T,
-                      hint="Compute q p q*, with q on the left.", label=Q_STAR_P_Q),
+                      hint="Compute q p q*, with q on the left.", label=Q_STAR_P_Q,
+                      stronger_hint="Multiply out S.quat_multiply(S.quat_multiply(q, p), q*) with "
+                                    "p = x i + y j + z k and read the coefficients of x, y and z as "
+                                    "the columns; q* p q gives the transpose."),
             Diagnosis("scalar-last",
                       "You used q3 as the scalar part (scalar-last). Here q = q0 + q1 i + q2 j + q3 k.",
                       variant=lambda: (lambda S: S.quat_to_matrix((S.q3, S.q0, S.q1, S.q2)))(_sym()),
-                      hint="q0 is the real part.", label=SCALAR_LAST),
+                      hint="q0 is the real part.", label=SCALAR_LAST,
+                      stronger_hint="q = q0 + q1 i + q2 j + q3 k: the slide's q1..q4 are this "
+                                    "workbook's q0..q3, so its q1 is q0 here (entry (1, 1) is "
+                                    "1 - 2(q2² + q3²))."),
         ),
         hints=("Multiply out q p q* with p = x i + y j + z k and read off the coefficients of x, y, z.",
                "orientlab.symbolic.quat_multiply does the Hamilton product of symbols."),
@@ -179,19 +203,29 @@ EXERCISES = [
                       "You used the full angle: a quaternion holds the half angle, "
                       "q0 = cos(φ / 2) and [q1, q2, q3] = sin(φ / 2) v.",
                       variant=lambda a, t: ol.quat_from_axis_angle(a, 2.0 * t),
-                      hint="φ / 2, not φ.", label="full angle where the quaternion has φ/2"),
+                      hint="A quaternion holds half the rotation angle.",
+                      stronger_hint="q0 = cos(φ / 2) and [q1, q2, q3] = sin(φ / 2) v: divide the angle "
+                                    "by 2 inside cos and sin.",
+                      label="full angle where the quaternion has φ/2"),
             Diagnosis("unnormalised axis",
                       "Your quaternion is not a unit quaternion for an axis that is not of unit "
                       "length: normalise the axis first.", variant=_raw_axis_quat,
-                      hint="v = axis / np.linalg.norm(axis)", label=AXIS_NOT_NORMALISED),
+                      hint="The axis-angle slide's v is a unit vector: is yours?",
+                      stronger_hint="Start with v = axis / np.linalg.norm(axis) and use v in "
+                                    "sin(φ / 2) v.",
+                      label=AXIS_NOT_NORMALISED),
             scalar_last_output("Your quaternion is scalar-last [x, y, z, w]; this workbook is "
                                "scalar-first [q0, q1, q2, q3]."),
             degrees_input(ol.quat_from_axis_angle),
             Diagnosis("unnormalised quaternion", "Your quaternion does not have norm 1.", test=_not_unit,
                       hint="A rotation's quaternion has q0^2 + q1^2 + q2^2 + q3^2 = 1.",
+                      stronger_hint="With a unit axis v, cos²(φ/2) + sin²(φ/2) |v|² = 1: normalise "
+                                    "the axis and put no other factor in front.",
                       label="quaternion not of unit length"),
         ),
-        hints=("The axis-angle slide: q0 = cos(φ/2), [q1 q2 q3] = sin(φ/2) v.",),
+        hints=("The real part of q holds the angle and the vector part the axis (the lecture's unit "
+               "quaternion slide).",
+               "The axis-angle slide: q0 = cos(φ/2), [q1 q2 q3] = sin(φ/2) v."),
         notes_if_negated=("Your quaternion is the negative of the usual one: q and -q are the same "
                           "rotation (the double cover), so this is correct."),
     ),
