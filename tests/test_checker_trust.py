@@ -303,6 +303,24 @@ def test_hostile_functions_cost_only_their_exercise(name, func):
     assert ol.check("composition.compose", lambda A, B: A @ B).status == "correct"
 
 
+class _LoopingClass:
+    @property
+    def __class__(self):
+        while True:
+            pass
+
+
+@pytest.mark.parametrize("func", [_raise_looping, lambda *a: _LoopingClass()],
+                         ids=["looping __str__ of what it raised", "looping reading of what it returned"])
+def test_what_an_answer_runs_after_its_call_is_under_that_calls_limit(func):
+    """The __str__ of an exception it raised and the reading of what it returned are the answer's
+    code too: stopped at the call's own limit (here 0.2 s), not left to run out the budget of all
+    calls (here 5 s), which grows with the number of inputs."""
+    records = probes.run_probes(func, [(np.eye(3), np.eye(3))] * 3, seconds=0.2, total=5)
+    assert records[0] == {"error": "timeout: took longer than 0.2 s"}, records[0]
+    assert records[1:] == [{"error": "skipped after a timeout"}] * 2
+
+
 def test_hostile_values_cannot_hang_reading():
     class LoopingClass:
         @property
@@ -425,3 +443,71 @@ def test_a_block_matrix_is_read_as_the_matrix_its_blocks_make():
     assert ol.check("principal.rot_x", blocks).status == "correct"
     wrong = sp.BlockMatrix([[sp.eye(1), sp.zeros(1, 2)], [sp.zeros(2, 1), sp.Matrix([[c, s], [-s, c]])]])
     assert ol.check("principal.rot_x", wrong).status == "incorrect"
+
+
+# --- the sympy judge's cheaper path for big trees (same values, no re-evaluation) ---------------
+
+def _lambdified(M, names, points):
+    """Values of M at points by sympy's own lambdify, point by point (the judge's former path)."""
+    syms = [getattr(S, n) for n in names]
+    f = sp.lambdify(syms, M, modules="numpy")
+    out = []
+    with np.errstate(all="ignore"):
+        for pt in points:
+            try:
+                v = np.array(f(*pt), dtype=complex)
+            except Exception:  # noqa: BLE001
+                return None
+            if not np.isfinite(v).all() or np.abs(v.imag).max() > 1e-9 * max(1.0, np.abs(v.real).max()):
+                return None
+            out.append(v.real)
+    return np.array(out)
+
+
+def _sympy_answers():
+    from test_checker import CORRECT, MISTAKES
+
+    answers = [(e, a) for e, forms in CORRECT.items() for a in forms if REGISTRY[e].kind == "sympy"]
+    answers += [(e, a) for e, a, _ in MISTAKES if REGISTRY[e].kind == "sympy"]
+    edge = [sp.asin(th), sp.log(th), 1 / th, sp.exp(sp.I * th) * sp.exp(-sp.I * th),
+            sp.re(sp.exp(sp.I * th)), sp.atan2(sp.sin(th), sp.cos(th)), (-1) ** sp.Rational(1, 3),
+            th ** sp.Rational(1, 3), sp.sec(th) * sp.cos(th), sp.Float(1e-12) + sp.cos(th) ** 2,
+            sp.log(2 + sp.cos(th)) + sp.asin(sp.sin(th) / 2) + sp.acos(sp.cos(th) / 3) + sp.atan(th),
+            sp.tan(th) + sp.cot(th) + sp.csc(th) + sp.sinh(th / 7) + sp.cosh(th / 9) + sp.exp(th / 11),
+            sp.im(sp.exp(sp.I * th)) + sp.conjugate(sp.exp(sp.I * th)) * sp.exp(sp.I * th)]
+    return answers + [("principal.rot_x", sp.Matrix(3, 3, [e] * 9)) for e in edge]
+
+
+def test_the_tree_is_evaluated_as_sympy_evaluates_it():
+    """The judge evaluates an answer's tree with numpy, all points at once; it gives what sympy's
+    lambdify gives at each point, and refuses (None) where that is not finite or not real."""
+    from orientlab.checker.coerce import answer_tree
+    from orientlab.checker.symbolic_judge import _evaluate_tree
+
+    for exercise_id, answer in _sympy_answers():
+        ex = REGISTRY[exercise_id]
+        points = sample_points(ex, b"a secret")
+        tree = answer_tree(answer)
+        want = _lambdified(sp.Matrix(answer), ex.symbols, points)
+        got = _evaluate_tree(tree, list(ex.symbols), points)
+        assert (want is None) == (got is None), (exercise_id, answer)
+        assert want is None or np.allclose(got, want, rtol=1e-12, atol=1e-12), (exercise_id, answer)
+
+
+def test_a_tree_read_back_is_not_evaluated_again(monkeypatch):
+    """A tree is the structure of an expression sympy already evaluated: it is rebuilt as it
+    stands (the same expression), not evaluated again node by node (seconds for 18,000 nodes)."""
+    from sympy.core.cache import clear_cache
+
+    from orientlab.checker.coerce import from_tree, to_tree
+
+    answer = S.rot_x() + sp.sin(3 * S.theta) ** 2 * sp.ones(3, 3)
+    tree = to_tree(answer)
+
+    def no_eval(cls, *args):
+        raise AssertionError("evaluated again")
+
+    clear_cache()                            # as in the grader, which never built the answer
+    for f in (sp.sin, sp.cos):
+        monkeypatch.setattr(f, "eval", classmethod(no_eval))
+    assert from_tree(tree, {"theta": S.theta}) == answer

@@ -282,6 +282,11 @@ def from_tree(tree, symbols: dict | None = None):
     other assumptions match by name); other names become plain real symbols.  Budgets: at most
     ``_MAX_NODES`` nodes, and no number of more than ``_MAX_DIGITS`` digits (a power such as
     ``10**(10**8)`` in a short tree is refused before it is computed).
+
+    A node with a symbol below it is rebuilt as it stands (``evaluate=False``): the tree is the
+    structure of an expression sympy had already evaluated, so evaluating it again gives the same
+    expression, at many times the cost (seconds for a tree of 18,000 nodes).  Nodes of numbers
+    only are evaluated, and their size checked, as before.
     """
     import sympy as sp
 
@@ -331,15 +336,21 @@ def from_tree(tree, symbols: dict | None = None):
                     raise AnswerError("a number in the expression is too large to check")
             elif isinstance(expo, sp.Number) and abs(expo) > 1000:
                 raise AnswerError("a power in the expression is too large to check")
-            return sp.Pow(base, expo)
+            return sp.Pow(base, expo, evaluate=_numbers(base, expo))
         if head in from_head:
-            value = from_head[head](*[build(x, depth + 1) for x in rest])
+            args = [build(x, depth + 1) for x in rest]
+            value = from_head[head](*args, evaluate=_numbers(*args))
             if _digits(value) > _MAX_DIGITS:
                 raise AnswerError("a number in the expression is too large to check")
             return value
         raise AnswerError(f"unknown node {head[:30]!r} in expression tree")
 
     return build(tree, 0)
+
+
+def _numbers(*args) -> bool:
+    """Whether every argument is a sympy number (no symbol, constant or function below it)."""
+    return all(getattr(a, "is_Number", False) for a in args)
 
 
 def _string(rest, i) -> str:

@@ -75,6 +75,8 @@ def exception_text(exc: BaseException) -> str:
     name = type(exc).__name__
     try:
         text = str(exc)
+    except CallTimeout:           # a __str__ that runs past the call's time limit: a timeout
+        raise
     except BaseException:  # noqa: BLE001 - a hostile __str__
         text = ""
     frames = traceback.extract_tb(exc.__traceback__)
@@ -256,32 +258,43 @@ def _fork_and_collect(gen, seconds):
 # --- calling function answers -------------------------------------------------------------
 
 def _call_records(func, probe_args, seconds):
-    """Yield one record per probe (see :func:`run_probes`)."""
+    """Yield one record per probe (see :func:`run_probes`).
+
+    Everything of the answer's that runs for one call is under that call's time limit: the call
+    itself, the ``__str__`` of what it raised and the reading of what it returned."""
     for args in probe_args:
         fresh = tuple(np.array(a, dtype=float) if isinstance(a, (np.ndarray, list)) else a
                       for a in args)
         try:
             with time_limit(seconds), warnings.catch_warnings():
                 warnings.simplefilter("ignore")
-                value = func(*fresh)
+                record = _one_record(func, fresh)
         except CallTimeout as exc:
             yield {"error": f"timeout: {exc}"}
             return
-        except RecursionError:
-            yield {"error": "RecursionError: maximum recursion depth exceeded"}
-            continue
-        except BaseException as exc:  # noqa: BLE001 - a student's function may raise anything
-            yield {"error": exception_text(exc)}
-            continue
-        if value is Ellipsis:
-            yield {"not_attempted": True}
-            continue
-        try:
-            yield {"ok": to_nested(value)}
-        except AnswerError as exc:
-            yield {"invalid": str(exc)[:300]}
-        except BaseException as exc:  # noqa: BLE001 - reading a hostile object
-            yield {"invalid": f"could not read the result ({type(exc).__name__})"}
+        yield record
+
+
+def _one_record(func, args) -> dict:
+    """The record of one call (run under the call's time limit: a CallTimeout passes through)."""
+    try:
+        value = func(*args)
+    except CallTimeout:
+        raise
+    except RecursionError:
+        return {"error": "RecursionError: maximum recursion depth exceeded"}
+    except BaseException as exc:  # noqa: BLE001 - a student's function may raise anything
+        return {"error": exception_text(exc)}
+    if value is Ellipsis:
+        return {"not_attempted": True}
+    try:
+        return {"ok": to_nested(value)}
+    except CallTimeout:
+        raise
+    except AnswerError as exc:
+        return {"invalid": str(exc)[:300]}
+    except BaseException as exc:  # noqa: BLE001 - reading a hostile object
+        return {"invalid": f"could not read the result ({type(exc).__name__})"}
 
 
 #: Modules of orientlab's implementation: an answer that calls into them (other than through

@@ -19,7 +19,7 @@ import math
 
 import numpy as np
 
-from .coerce import AnswerError, from_tree
+from .coerce import AnswerError, from_tree, to_tree
 from .exercises.base import Diagnosis, public_rng, secret_rng
 from .probes import run_isolated
 from .result import result
@@ -95,28 +95,78 @@ def sample_points(ex, secret: bytes | None = None) -> np.ndarray:
     return np.concatenate(blocks)
 
 
-def _evaluate(M, symbols, points):
-    """Numeric values of a sympy Matrix at points, shape (n, 3, 3); None where it cannot be
-    evaluated or is not real there."""
-    import sympy as sp
+#: The functions of an answer's tree as numpy evaluates them (over complex numbers, as sympy's
+#: are defined; a value that is not real at some point is refused afterwards).
+_NUMPY = {"sin": np.sin, "cos": np.cos, "tan": np.tan, "cot": lambda x: 1 / np.tan(x),
+          "sec": lambda x: 1 / np.cos(x), "csc": lambda x: 1 / np.sin(x), "asin": np.arcsin,
+          "acos": np.arccos, "atan": np.arctan, "sinh": np.sinh, "cosh": np.cosh, "exp": np.exp,
+          "log": np.log, "re": np.real, "im": np.imag, "conjugate": np.conjugate}
+_CONSTANTS = {"pi": math.pi, "E": math.e, "I": 1j}
 
-    try:
-        f = sp.lambdify(symbols, M, modules="numpy")
-    except Exception:  # noqa: BLE001 - an expression numpy cannot print
+
+class _NotReal(Exception):
+    """A value that cannot be taken further (atan2 of a number that is not real)."""
+
+
+def _tree_values(node, env):
+    """The values of a tree (coerce.to_tree) at all points at once: a complex array, shape (n,),
+    or a number.  ``env``: symbol name -> its values at the points."""
+    head, rest = node[0], node[1:]
+    if head == "Symbol":
+        return env[rest[0]]
+    if head == "Integer":
+        return complex(int(rest[0]))
+    if head == "Rational":
+        return complex(int(rest[0]) / int(rest[1]))
+    if head == "Float":
+        return complex(float(rest[0]))
+    if head in _CONSTANTS:
+        return complex(_CONSTANTS[head])
+    args = [_tree_values(a, env) for a in rest]
+    if head == "Add":
+        return functools.reduce(lambda a, b: a + b, args)
+    if head == "Mul":
+        return functools.reduce(lambda a, b: a * b, args)
+    if head == "Pow":
+        base, expo = args
+        return np.power(np.asarray(base, complex), expo)
+    if head == "atan2":
+        y, x = (np.asarray(a, complex) for a in args)
+        if np.abs(y.imag).max(initial=0) > 0 or np.abs(x.imag).max(initial=0) > 0:
+            raise _NotReal
+        return np.arctan2(y.real, x.real).astype(complex)
+    return _NUMPY[head](np.asarray(args[0], complex))
+
+
+def _evaluate_tree(tree, names, points):
+    """Numeric values of a 3x3 matrix tree at points, shape (n, 3, 3), evaluated from the tree
+    itself, all points at once (no sympy: an answer of 18,000 nodes in milliseconds); None where
+    it cannot be evaluated or is not real there (relative 1e-9)."""
+    if type(tree) is not list or tree[:3] != ["Matrix", 3, 3] or len(tree) != 12:
         return None
-    vals = []
+    points = np.asarray(points, float)
+    env = {name: points[:, i].astype(complex) for i, name in enumerate(names)}
+    n = len(points)
     with np.errstate(all="ignore"):
-        for pt in points:
-            try:
-                v = np.array(f(*pt), dtype=complex)
-            except Exception:  # noqa: BLE001 - e.g. division by zero in the answer
-                return None
-            if v.shape != (3, 3) or not np.isfinite(v).all():
-                return None
-            if np.abs(v.imag).max() > 1e-9 * max(1.0, float(np.abs(v.real).max())):
-                return None
-            vals.append(v.real)
-    return np.array(vals)
+        try:
+            entries = [np.broadcast_to(np.asarray(_tree_values(e, env), complex), (n,)) for e in tree[3:]]
+        except (_NotReal, KeyError, TypeError, ValueError, ZeroDivisionError, OverflowError):
+            return None
+        v = np.stack(entries, axis=1).reshape(n, 3, 3)
+        if not np.isfinite(v).all():
+            return None
+        if (np.abs(v.imag) > 1e-9 * np.maximum(1.0, np.abs(v.real).max(axis=(1, 2)))[:, None, None]).any():
+            return None
+    return v.real.copy()
+
+
+def _evaluate(M, symbols, points):
+    """Numeric values of a sympy Matrix at points (see :func:`_evaluate_tree`)."""
+    try:
+        tree = to_tree(M)
+    except AnswerError:
+        return None
+    return _evaluate_tree(tree, [str(s) for s in symbols], points)
 
 
 @functools.lru_cache(maxsize=64)
@@ -214,7 +264,7 @@ def judge_tree(ex, tree, attempt=0, from_list=False, secret=None):
     order = [syms[n] for n in ex.symbols]
     points, known = _reference_values(ex.id, secret)
     ref_vals = known["reference"]
-    vals = _evaluate(M, order, points)
+    vals = _evaluate_tree(tree, list(ex.symbols), points)
     if _close(vals, ref_vals):
         proved = prove(ex, M, ex.reference(), order)
         if type(proved) is tuple:          # a disproof is final, however close the numbers
