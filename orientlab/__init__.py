@@ -15,6 +15,7 @@ imported when first used.
 """
 
 from .axis_angle import axis_angle_from_matrix, matrix_from_axis_angle
+from .checker import Result, check, exercises
 from .euler import (
     EULER_SEQUENCES,
     GIMBAL_LOCK_TOL,
@@ -53,9 +54,6 @@ from .so3 import (
 )
 
 __version__ = "0.1.0"
-
-# The checker reads the numeric functions above, so it is imported last.
-from .checker import Result, check, exercises  # noqa: E402
 
 __all__ = [
     "EULER_SEQUENCES",

@@ -34,7 +34,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-import orientlab as ol
+from orientlab.axis_angle import matrix_from_axis_angle
+from orientlab.euler import matrix_from_rpy
 
 from .coerce import AnswerError, to_float_array
 
@@ -119,7 +120,7 @@ class RpyOutput(Output):
         tol = self.tol if tol is None else tol
         if not np.isfinite(a).all() or np.abs(a).max() > 1e6:
             return False
-        return _geodesic(ol.matrix_from_rpy(*a), ol.matrix_from_rpy(*b)) <= tol
+        return _geodesic(matrix_from_rpy(*a), matrix_from_rpy(*b)) <= tol
 
 
 @dataclass(frozen=True)
@@ -144,8 +145,8 @@ class AxisAngleOutput(Output):
         if not np.isfinite(a).all() or abs(float(np.linalg.norm(a[:3])) - 1.0) > 1e-6 \
                 or abs(a[3]) > 1e6:
             return False
-        A = ol.matrix_from_axis_angle(a[:3], a[3])
-        return _geodesic(A, ol.matrix_from_axis_angle(b[:3], b[3])) <= tol
+        A = matrix_from_axis_angle(a[:3], a[3])
+        return _geodesic(A, matrix_from_axis_angle(b[:3], b[3])) <= tol
 
 
 def _flat(nested) -> list:

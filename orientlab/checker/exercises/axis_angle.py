@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-import orientlab as ol
+from orientlab.axis_angle import axis_angle_from_matrix, matrix_from_axis_angle
+from orientlab.so3 import hat, rot_z
 
 from .base import (
     AWAY,
@@ -67,7 +68,7 @@ def draw_axis_angle(rng):
 
 
 def _matrix_redraw(angle_of):
-    return lambda rng: (ol.matrix_from_axis_angle(draw_axis(rng), angle_of(rng)),)
+    return lambda rng: (matrix_from_axis_angle(draw_axis(rng), angle_of(rng)),)
 
 
 def _probes_axis_angle_of():
@@ -78,15 +79,15 @@ def _probes_axis_angle_of():
     ax = axes("axis-angle-of-pi", (1.0, 1.0, 1.0))
     rng = public_rng("axis-angle-of-decades")
     probes += [Probe("the identity", (np.eye(3),), tagged("identity", "exact")),
-               Probe("angle pi", (ol.matrix_from_axis_angle(ax[0], np.pi),), tagged("pi", NEAR_SINGULAR),
+               Probe("angle pi", (matrix_from_axis_angle(ax[0], np.pi),), tagged("pi", NEAR_SINGULAR),
                      _matrix_redraw(lambda r: np.pi), "angle pi"),
                Probe("angle pi about x, exactly", (np.diag([1.0, -1.0, -1.0]),), tagged("pi", "exact")),
-               Probe("a rotation about z", (ol.rot_z(2.0),))]
+               Probe("a rotation about z", (rot_z(2.0),))]
     for d in DECADES:
-        probes.append(Probe(f"an angle of {d:.0e}", (ol.matrix_from_axis_angle(draw_axis(rng), d),),
+        probes.append(Probe(f"an angle of {d:.0e}", (matrix_from_axis_angle(draw_axis(rng), d),),
                             tagged("small", NEAR_SINGULAR), _matrix_redraw(lambda r, d=d: jittered(r, d)),
                             f"an angle of about {d:.0e}"))
-        probes.append(Probe(f"angle pi - {d:.0e}", (ol.matrix_from_axis_angle(draw_axis(rng), np.pi - d),),
+        probes.append(Probe(f"angle pi - {d:.0e}", (matrix_from_axis_angle(draw_axis(rng), np.pi - d),),
                             tagged("pi", NEAR_SINGULAR),
                             _matrix_redraw(lambda r, d=d: np.pi - jittered(r, d)),
                             f"an angle about {d:.0e} from pi"))
@@ -95,13 +96,13 @@ def _probes_axis_angle_of():
 
 def _draw_axis_angle_of(rng):
     """A random rotation by an angle at least AWAY from 0 and from pi (nearer is their classes)."""
-    return (ol.matrix_from_axis_angle(draw_axis(rng), rng.uniform(AWAY, np.pi - AWAY)),)
+    return (matrix_from_axis_angle(draw_axis(rng), rng.uniform(AWAY, np.pi - AWAY)),)
 
 
 def _rodrigues_raw_axis(axis, angle):
     v = np.asarray(axis, float)
     c, s = np.cos(angle), np.sin(angle)
-    return c * np.eye(3) + (1 - c) * np.outer(v, v) + s * ol.hat(v)
+    return c * np.eye(3) + (1 - c) * np.outer(v, v) + s * hat(v)
 
 
 def _normalise_axis(o, *args):
@@ -119,7 +120,7 @@ EXERCISES = [
         reference_calls=("ol.matrix_from_axis_angle",),
         kind="function",
         expects="a function rodrigues(axis, angle) returning the 3x3 rotation matrix",
-        reference=ol.matrix_from_axis_angle, output="matrix",
+        reference=matrix_from_axis_angle, output="matrix",
         probes=lambda: axis_angle_probes("rodrigues"), draw=draw_axis_angle,
         section="Rodrigues' formula",
         diagnoses=(
@@ -139,10 +140,10 @@ EXERCISES = [
                                     "its term is + sin(φ) v^: check the signs of your hat matrix and "
                                     "of the sin term.",
                       label="sign of the sin(φ) term flipped: the rotation by -φ"),
-            degrees_input(ol.matrix_from_axis_angle),
+            degrees_input(matrix_from_axis_angle),
             Diagnosis("half angle",
                       "You rotated by half the angle: φ / 2 belongs in the quaternion, not in "
-                      "Rodrigues' formula.", variant=lambda a, t: ol.matrix_from_axis_angle(a, t / 2),
+                      "Rodrigues' formula.", variant=lambda a, t: matrix_from_axis_angle(a, t / 2),
                       hint="cos(φ) and sin(φ), with the full angle.",
                       stronger_hint="R = cos(φ) 1 + (1 - cos(φ)) v v^T + sin(φ) v^ with φ itself: "
                                     "remove the / 2 (the half angle belongs to the quaternion).",
@@ -157,7 +158,7 @@ EXERCISES = [
         reference_calls=("ol.axis_angle_from_matrix",),
         kind="function",
         expects="a function axis_angle_of(R) returning (axis, angle): a unit axis and the angle",
-        reference=ol.axis_angle_from_matrix, output="axis-angle", probes=_probes_axis_angle_of,
+        reference=axis_angle_from_matrix, output="axis-angle", probes=_probes_axis_angle_of,
         draw=_draw_axis_angle_of, section="Back from the matrix",
         diagnoses=(
             Diagnosis("nan at identity",

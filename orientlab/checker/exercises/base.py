@@ -51,7 +51,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-import orientlab as ol
+from orientlab.quaternion import quat_normalize
+from orientlab.so3 import random_rotations
 
 from ..kinds import CONDITIONED
 
@@ -167,12 +168,12 @@ def public_rng(name):
 
 def rotations(name, n=6):
     rng = public_rng(name)
-    return [ol.random_rotations(rng=rng) for _ in range(n)]
+    return [random_rotations(rng=rng) for _ in range(n)]
 
 
 def unit_quats(name, n):
     rng = public_rng(name)
-    return [ol.quat_normalize(rng.standard_normal(4)) for _ in range(n)]
+    return [quat_normalize(rng.standard_normal(4)) for _ in range(n)]
 
 
 def axes(name, lengths):
@@ -183,13 +184,13 @@ def axes(name, lengths):
 
 
 def draw_rotation(rng):
-    return ol.random_rotations(rng=rng)
+    return random_rotations(rng=rng)
 
 
 def draw_rotation_where(rng, ok):
     """A random rotation R with ok(R) (rejection sampling)."""
     while True:
-        R = ol.random_rotations(rng=rng)
+        R = random_rotations(rng=rng)
         if ok(R):
             return R
 

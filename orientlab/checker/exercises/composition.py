@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-import orientlab as ol
+from orientlab.so3 import is_rotation_matrix, project_to_so3, rot_x, rot_z
 
 from .base import (
     ENTRYWISE_PRODUCT,
@@ -48,7 +48,7 @@ def _probes_point():
 
 def _reflection_trap():
     """A matrix near a reflection: its plain U V^T has det = -1."""
-    return np.diag([1.0, 1.0, -1.0]) @ ol.rot_z(0.3) * 1.01 + 1e-3 * np.eye(3)
+    return np.diag([1.0, 1.0, -1.0]) @ rot_z(0.3) * 1.01 + 1e-3 * np.eye(3)
 
 
 def _probes_normalize():
@@ -59,7 +59,7 @@ def _probes_normalize():
                             (R + 1e-3 * rng.standard_normal((3, 3)),)))
     probes.append(Probe("a matrix whose plain U V^T is a reflection", (_reflection_trap(),),
                         tagged("reflection")))
-    probes.append(Probe("an exact rotation", (ol.rot_x(0.4),)))
+    probes.append(Probe("an exact rotation", (rot_x(0.4),)))
     probes.append(Probe("the identity", (np.eye(3),), tagged("identity")))
     probes.append(Probe("a rotation scaled by 2", (2.0 * rotations("normalize-scaled", 1)[0],),
                         tagged("non-unit")))
@@ -81,13 +81,13 @@ def _qr_reflection(outputs, probes, wrong):
     QR or Gram-Schmidt (whose Q may have det -1), not the lecture's U V^T (which is the nearest
     rotation wherever its det is +1)."""
     far = any(np.isfinite(o).all() and np.linalg.det(o) > 0 and np.abs(o.T @ o - np.eye(3)).max() <= 1e-6
-              and np.abs(o - ol.project_to_so3(p.args[0])).max() > 1e-6
+              and np.abs(o - project_to_so3(p.args[0])).max() > 1e-6
               for o, p in zip(outputs, probes, strict=True))
     return far and _reflection_output(outputs, probes, wrong)
 
 
 def _rotation_not_nearest(outputs, probes, wrong):
-    return all(ol.is_rotation_matrix(o) for o in outputs)
+    return all(is_rotation_matrix(o) for o in outputs)
 
 
 def _svd_v_not_vt(M):
@@ -183,7 +183,7 @@ EXERCISES = [
         reference_calls=("ol.project_to_so3",),
         points=1, kind="function",
         expects="a function normalize_rotation(M) returning the nearest rotation matrix (3x3, det +1)",
-        reference=ol.project_to_so3, output="matrix", probes=_probes_normalize, draw=_draw_drifted,
+        reference=project_to_so3, output="matrix", probes=_probes_normalize, draw=_draw_drifted,
         section="Normalisation",
         diagnoses=(
             Diagnosis("qr reflection",

@@ -6,7 +6,8 @@ import warnings
 
 import numpy as np
 
-import orientlab as ol
+from orientlab.euler import GimbalLockWarning, euler_from_matrix, matrix_from_rpy, rpy_from_matrix
+from orientlab.so3 import angle_between
 
 from .base import (
     AWAY,
@@ -51,7 +52,7 @@ def exact_lock(sign: int, delta: float, exact_trig: tuple | None = None) -> np.n
 
 
 def _near_lock(sign: int, distance: float, roll: float, yaw: float) -> np.ndarray:
-    return ol.matrix_from_rpy(roll, sign * (np.pi / 2 - distance), yaw)
+    return matrix_from_rpy(roll, sign * (np.pi / 2 - distance), yaw)
 
 
 def _redraw_near_lock(distance):
@@ -88,7 +89,7 @@ def _probes_rpy():
               _redraw_exact_lock(-1), "gimbal lock exactly, pitch -90 degrees"),
         Probe("a hand-written frame at pitch = +90 degrees", (exact_lock(+1, 0.0, (1.0, 0.0)),), plus),
         Probe("a hand-written frame at pitch = -90 degrees", (exact_lock(-1, 0.0, (0.0, 1.0)),), minus),
-        Probe("pitch = +90 degrees as float math gives it", (ol.matrix_from_rpy(0.3, np.pi / 2, -0.5),),
+        Probe("pitch = +90 degrees as float math gives it", (matrix_from_rpy(0.3, np.pi / 2, -0.5),),
               plus),
     ]
     for i, d in enumerate(DECADES):
@@ -97,7 +98,7 @@ def _probes_rpy():
                             (_near_lock(sign, d, *rng.uniform(-np.pi, np.pi, 2)),), near,
                             _redraw_near_lock(d), f"pitch about {d:.0e} from +-90 degrees"))
     probes += [
-        Probe("yaw near 180 degrees", (ol.matrix_from_rpy(0.1, 0.2, np.pi - 1e-3),)),
+        Probe("yaw near 180 degrees", (matrix_from_rpy(0.1, 0.2, np.pi - 1e-3),)),
         Probe("roll = 180 degrees exactly", (np.diag([1.0, -1.0, -1.0]),), tagged("pi", "exact")),
     ]
     return probes
@@ -111,8 +112,8 @@ def _draw_rpy(rng):
 
 def _rpy(R):
     with warnings.catch_warnings():
-        warnings.simplefilter("ignore", ol.GimbalLockWarning)
-        r, p, y = ol.rpy_from_matrix(R)
+        warnings.simplefilter("ignore", GimbalLockWarning)
+        r, p, y = rpy_from_matrix(R)
     return np.array([r, p, y])
 
 
@@ -154,7 +155,7 @@ def _yaw_sign_at_lock(outputs, probes, wrong):
     at = [(o, p) for o, p, w in zip(outputs, probes, wrong, strict=True)
           if w and p.tags & {"exact lock", "near lock"}]
     return any("exact lock" in p.tags for _, p in at) and all(
-        np.isfinite(o).all() and ol.angle_between(ol.matrix_from_rpy(-o[0], o[1], -o[2]),
+        np.isfinite(o).all() and angle_between(matrix_from_rpy(-o[0], o[1], -o[2]),
                                                   p.args[0]) <= (p.tol or 1e-8)
         for o, p in at)
 
@@ -177,8 +178,8 @@ LOCK_YAW_SIGN = Diagnosis(
 def _euler_xyz(R):
     """The angles of R = Rx(a) Ry(b) Rz(c), returned as if they were (roll, pitch, yaw)."""
     with warnings.catch_warnings():
-        warnings.simplefilter("ignore", ol.GimbalLockWarning)
-        return ol.euler_from_matrix(R, "XYZ")
+        warnings.simplefilter("ignore", GimbalLockWarning)
+        return euler_from_matrix(R, "XYZ")
 
 
 def _swap(o, *args):

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-import orientlab as ol
+from orientlab.so3 import is_rotation_matrix
 
 from .base import NOT_ORTHONORMAL, Diagnosis, Exercise, Probe, not_orthonormal
 
@@ -18,7 +18,7 @@ def _is_reflection(M):
 
 
 def _det_plus(outputs, probes, wrong):
-    return ol.is_rotation_matrix(outputs[0])
+    return is_rotation_matrix(outputs[0])
 
 
 EXERCISES = [

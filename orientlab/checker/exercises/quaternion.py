@@ -5,7 +5,15 @@ from __future__ import annotations
 
 import numpy as np
 
-import orientlab as ol
+from orientlab.quaternion import (
+    quat_conjugate,
+    quat_from_axis_angle,
+    quat_from_xyzw,
+    quat_multiply,
+    quat_normalize,
+    quat_rotate,
+    quat_to_xyzw,
+)
 
 from .axis_angle import axis_angle_probes, draw_axis_angle
 from .base import (
@@ -47,11 +55,11 @@ def _probes_quat_multiply():
 
 def _draw_pair(rng):
     """Two random unit quaternions (non-unit ones are the class of their public probe)."""
-    return tuple(ol.quat_normalize(rng.standard_normal(4)) for _ in range(2))
+    return tuple(quat_normalize(rng.standard_normal(4)) for _ in range(2))
 
 
 def _draw_non_unit_pair(rng):
-    return tuple(ol.quat_normalize(rng.standard_normal(4)) * rng.uniform(0.1, 5) for _ in range(2))
+    return tuple(quat_normalize(rng.standard_normal(4)) * rng.uniform(0.1, 5) for _ in range(2))
 
 
 def _probes_quat_rotate():
@@ -71,11 +79,11 @@ def _probes_quat_rotate():
 
 
 def _draw_rotate(rng):
-    return (ol.quat_normalize(rng.standard_normal(4)), rng.standard_normal(3) * rng.uniform(0.1, 10))
+    return (quat_normalize(rng.standard_normal(4)), rng.standard_normal(3) * rng.uniform(0.1, 10))
 
 
 def _quat_multiply_xyzw(p, q):
-    return ol.quat_to_xyzw(ol.quat_multiply(ol.quat_from_xyzw(p), ol.quat_from_xyzw(q)))
+    return quat_to_xyzw(quat_multiply(quat_from_xyzw(p), quat_from_xyzw(q)))
 
 
 def _raw_axis_quat(axis, angle):
@@ -97,12 +105,12 @@ EXERCISES = [
         reference_calls=("ol.quat_multiply",),
         kind="function",
         expects="a function quat_mult(p, q) returning the Hamilton product p q, scalar first",
-        reference=ol.quat_multiply, output="quaternion-exact", probes=_probes_quat_multiply,
+        reference=quat_multiply, output="quaternion-exact", probes=_probes_quat_multiply,
         draw=_draw_pair, section="The Hamilton product",
         diagnoses=(
             reversed_order("You computed q p, not p q: the Hamilton product is not commutative "
                            "(the sign of the cross-product term decides).",
-                           variant=lambda p, q: ol.quat_multiply(q, p),
+                           variant=lambda p, q: quat_multiply(q, p),
                            hint="The Hamilton product is not commutative: which of p and q comes "
                                 "first in its cross-product term?",
                            stronger_hint="p q = (p0 q0 - p·q, p0 q + q0 p + p × q): "
@@ -141,20 +149,20 @@ EXERCISES = [
         reference_calls=("ol.quat_rotate", "ol.matrix_from_quat"),
         kind="function",
         expects="a function rotate_point(q, x) returning x rotated by the unit quaternion q (a 3-vector)",
-        reference=ol.quat_rotate, output="vector", probes=_probes_quat_rotate, draw=_draw_rotate,
+        reference=quat_rotate, output="vector", probes=_probes_quat_rotate, draw=_draw_rotate,
         depends_on=("quat_mult",), section="Action on points",
         diagnoses=(
             Diagnosis("conjugate",
                       "You computed q* p q, which rotates the other way (by q*): the rotation of "
                       "x^b to x^a is p^a = q p^b q*.",
-                      variant=lambda q, x: ol.quat_rotate(ol.quat_conjugate(q), x),
+                      variant=lambda q, x: quat_rotate(quat_conjugate(q), x),
                       hint="q first, then p, then q*.", label=Q_STAR_P_Q,
                       stronger_hint="Compute quat_mult(quat_mult(q, p), q_conj) with p = [0, x, y, z] "
                                     "and q_conj = [q0, -q1, -q2, -q3]: the conjugate goes on the "
                                     "right."),
             Diagnosis("scalar-last",
                       "You read q scalar-last [x, y, z, w]; in this workbook q0 (the first entry) is "
-                      "the scalar.", variant=lambda q, x: ol.quat_rotate(ol.quat_from_xyzw(q), x),
+                      "the scalar.", variant=lambda q, x: quat_rotate(quat_from_xyzw(q), x),
                       hint="q[0] is the real part.", label=SCALAR_LAST,
                       stronger_hint="Use q as it is, q = [q0, q1, q2, q3] with q0 the real part, and "
                                     "put the point's zero first too: p = [0, x, y, z]."),
@@ -195,14 +203,14 @@ EXERCISES = [
         reference_calls=("ol.quat_from_axis_angle",),
         points=1, kind="function",
         expects="a function q_from_axis_angle(axis, angle) returning a unit quaternion, scalar first",
-        reference=ol.quat_from_axis_angle, output="quaternion",
+        reference=quat_from_axis_angle, output="quaternion",
         probes=lambda: axis_angle_probes("qaa"), draw=draw_axis_angle,
         section="From axis-angle to quaternion",
         diagnoses=(
             Diagnosis("full angle",
                       "You used the full angle: a quaternion holds the half angle, "
                       "q0 = cos(φ / 2) and [q1, q2, q3] = sin(φ / 2) v.",
-                      variant=lambda a, t: ol.quat_from_axis_angle(a, 2.0 * t),
+                      variant=lambda a, t: quat_from_axis_angle(a, 2.0 * t),
                       hint="A quaternion holds half the rotation angle.",
                       stronger_hint="q0 = cos(φ / 2) and [q1, q2, q3] = sin(φ / 2) v: divide the angle "
                                     "by 2 inside cos and sin.",
@@ -216,7 +224,7 @@ EXERCISES = [
                       label=AXIS_NOT_NORMALISED),
             scalar_last_output("Your quaternion is scalar-last [x, y, z, w]; this workbook is "
                                "scalar-first [q0, q1, q2, q3]."),
-            degrees_input(ol.quat_from_axis_angle),
+            degrees_input(quat_from_axis_angle),
             Diagnosis("unnormalised quaternion", "Your quaternion does not have norm 1.", test=_not_unit,
                       hint="A rotation's quaternion has q0^2 + q1^2 + q2^2 + q3^2 = 1.",
                       stronger_hint="With a unit axis v, cos²(φ/2) + sin²(φ/2) |v|² = 1: normalise "
