@@ -193,6 +193,21 @@ def test_float32_is_named_as_precision():
     assert "float32" in r.message
 
 
+@pytest.mark.parametrize("off", [5e-5, 2e-7])
+def test_the_low_precision_message_and_label_state_the_bound_used(off):
+    """An answer off by 5e-5 is told it is right to about 1e-4, the bound that judged it (not
+    1e-6), in the message and in the report's label; one off by more is not told so at all."""
+    from orientlab.checker.exercises.base import UNNAMED
+    from orientlab.checker.kinds import LOW_PRECISION, decade
+
+    r = ol.check("composition.compose", lambda A, B: ol.rot_x(off) @ A @ B)
+    assert r.diagnosis == "low precision", r.message
+    assert f"right to about {decade(LOW_PRECISION)} but not to 1e-8" in r.message
+    assert decade(LOW_PRECISION) == "1e-4" and "about 1e-4 " in UNNAMED["low precision"]
+    far = ol.check("composition.compose", lambda A, B: ol.rot_x(3 * LOW_PRECISION) @ A @ B)
+    assert far.diagnosis != "low precision"
+
+
 # --- sympy: many points, non-smooth refused, proofs under a budget ---------------------------
 
 def test_sample_points_cover_the_domain():

@@ -24,16 +24,13 @@ import numpy as np
 
 from . import stale
 from .exercises import REGISTRY, Exercise
-from .kinds import output_of, plain
+from .kinds import LOW_PRECISION, decade, output_of, plain
 from .probes import CallTimeout, read_answer, time_limit
 from .result import Result, result
 from .symbolic_judge import judge_tree
 
 _attempts: dict[str, int] = {}
 
-#: Results looser than the tolerance but within this are "right to low precision" (float32);
-#: off only on hidden inputs and within this, an answer keeps its points and is flagged for review.
-_LOW_PRECISION = 1e-4
 
 
 def reset_attempts() -> None:
@@ -243,11 +240,11 @@ def _dependency_result(ex, attempt) -> Result:
 
 
 def _hidden_only(out, outputs, refs, probes, same) -> str | None:
-    """Why to review an answer right on every public input and off, by less than _LOW_PRECISION,
+    """Why to review an answer right on every public input and off, by less than LOW_PRECISION,
     only on hidden ones (a threshold between two public inputs, say); None otherwise.  Such an
     answer keeps its points: the public checks said correct, and a verdict is a promise."""
     off = [(o, r, p) for o, r, p, s in zip(outputs, refs, probes, same, strict=True) if not s]
-    if not off or any("hidden" not in p.tags or not out.same(o, r, _LOW_PRECISION) for o, r, p in off):
+    if not off or any("hidden" not in p.tags or not out.same(o, r, LOW_PRECISION) for o, r, p in off):
         return None
     kinds = ", ".join(dict.fromkeys(p.kind or p.label for _, _, p in off))
     worst = max(float(np.abs(o - r).max()) for o, r, _ in off)
@@ -320,11 +317,11 @@ def judge_records(ex: Exercise, records: list, probes=None, attempt: int = 0,
     if nan:
         return result(ex, "incorrect", f"{_subject(ex).capitalize()} returned NaN or inf for {nan[0]}.",
                       "nan", attempt=attempt)
-    if ex.accept is None and all(out.same(o, ref, _LOW_PRECISION)
+    if ex.accept is None and all(out.same(o, ref, LOW_PRECISION)
                                  for o, ref in zip(outputs, refs, strict=True)):
-        return result(ex, "incorrect", f"Nearly: the results are right to about {_LOW_PRECISION:g} "
-                      f"but not to {out.tol:g}. Is something computed in float32, or rounded? Use float64 "
-                      "(numpy's default) and keep every digit.", "low precision", attempt=attempt)
+        return result(ex, "incorrect", f"Nearly: the results are right to about {decade(LOW_PRECISION)} "
+                      f"but not to {decade(out.tol)}. Is something computed in float32, or rounded? Use "
+                      "float64 (numpy's default) and keep every digit.", "low precision", attempt=attempt)
     bad = [p.label for s, p in zip(same, probes, strict=True) if not s]
     if ex.kind == "value":
         return result(ex, "incorrect", f"Not yet: this is not {ex.expects}.", "unknown",

@@ -49,6 +49,16 @@ TYPED = 1e-6
 #: textbook arcsin / arccos formulas; SciPy's as_euler, which snaps to the lock within 1e-7,
 #: loses 2e-7). Probes tagged "near singular" (exercises.base.NEAR_SINGULAR) are judged with it.
 CONDITIONED = 1e-6
+#: Results looser than their tolerance but within this are "right to low precision" (float32 or
+#: rounding); off only on hidden grading inputs and within this, an answer keeps its points and is
+#: flagged for review.
+LOW_PRECISION = 1e-4
+
+
+def decade(x: float) -> str:
+    """A tolerance as the messages write it: 1e-4, 1e-08 -> 1e-8."""
+    mantissa, exponent = f"{x:.0e}".split("e")
+    return f"{mantissa}e{int(exponent)}"
 
 
 @dataclass(frozen=True)

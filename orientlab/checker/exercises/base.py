@@ -54,7 +54,7 @@ import numpy as np
 from orientlab.quaternion import quat_normalize
 from orientlab.so3 import random_rotations
 
-from ..kinds import CONDITIONED
+from ..kinds import CONDITIONED, LOW_PRECISION, decade
 
 #: How many hidden inputs the grader adds to each function exercise.
 HIDDEN_PROBES = 6
@@ -271,7 +271,7 @@ UNNAMED = {
     "timeout": "did not finish in time",
     "died": "crashed the check",
     "nan": "returned NaN or inf",
-    "low precision": "right only to about 1e-4 (float32 or rounding)",
+    "low precision": f"right only to about {decade(LOW_PRECISION)} (float32 or rounding)",
     "unfinished dependency": "calls a function that is not finished",
     "dependency": "right, but calls a wrong answer of another exercise (counted there)",
 }
