@@ -407,3 +407,87 @@ def test_a_yaw_sign_error_in_the_lock_branch_is_named_as_such_for_every_secret()
     assert check.diagnosis == "lock yaw sign", check.message
     assert "with the wrong sign" in check.message
     assert {r.diagnosis for r in graded} == {"lock yaw sign"}
+
+
+# --- the named cases through a real `orientlab grade` kernel, as check() names them -------------
+
+_GRAM_SCHMIDT = '''def normalize_rotation(M):
+    Q, R = np.linalg.qr(M)
+    Q = Q * np.sign(np.diag(R))
+    return Q if np.linalg.det(Q) > 0 else Q * [1, 1, -1]'''
+_YAW_SIGN = '''def rpy_from_R(R):
+    c = np.hypot(R[0, 0], R[1, 0])
+    pitch = np.arctan2(-R[2, 0], c)
+    if c < 1e-12:
+        return 0.0, pitch, np.arctan2(R[0, 1], R[1, 1])
+    return np.arctan2(R[2, 1], R[2, 2]), pitch, np.arctan2(R[1, 0], R[0, 0])'''
+_NO_SIGN_FIX = '''def axis_angle_of(R):
+    angle = np.arccos(np.clip((np.trace(R) - 1) / 2, -1, 1))
+    if angle < 1e-12:
+        return np.array([1.0, 0.0, 0.0]), 0.0
+    if np.pi - angle > 1e-3:
+        w = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
+        return w / np.linalg.norm(w), angle
+    v = np.sqrt(np.maximum(np.diag(R) + 1, 0) / 2)
+    return v / np.linalg.norm(v), angle'''
+
+#: notebook -> [(answer variable, the cell that defines it, status, named mistake, words in the message)]
+NAMED_CASES = {
+    "01-orientation-and-so3": [
+        ("F", "import fractions\nF = np.array([[fractions.Fraction(1), 0, 0], [0, 1, 0], "
+              "[0, 0, fractions.Fraction(-1)]], dtype=object)", "correct", None, "")],
+    "02-principal-rotations": [
+        ("R_x", "R_x = S.rot_x() + sp.Float(1e-12) * sp.ones(3, 3)", "incorrect", "unknown",
+         "provably not the reference's"),
+        ("R_y", "R_y = S.rot_y().subs(S.theta, sp.Symbol('θ'))", "invalid", None, "new symbol named 'θ'"),
+        ("R_z", "R_z = S.rot_z(sp.rad(S.theta))", "incorrect", "degrees", "")],
+    "03-points-and-composition": [
+        ("transform_point", "from collections import namedtuple\nP = namedtuple('P', 'x y z')\n"
+                            "def transform_point(R_ab, x_b):\n    return P(*(R_ab @ x_b))",
+         "correct", None, ""),
+        ("compose", "import time\ndef compose(R_ab, R_bc):\n    time.sleep(0.15)\n    return R_ab @ R_bc",
+         "correct", None, ""),
+        ("normalize_rotation", _GRAM_SCHMIDT, "incorrect", "gram-schmidt", "")],
+    "04-euler-angles": [
+        ("R_rpy", "R_rpy = S.rot_z(sp.rad(S.theta3)) * S.rot_y(sp.rad(S.theta2)) * S.rot_x(sp.rad(S.theta1))",
+         "incorrect", "degrees", ""),
+        ("rpy_from_R", _YAW_SIGN, "incorrect", "lock yaw sign", "")],
+    "05-axis-angle": [("axis_angle_of", _NO_SIGN_FIX, "incorrect", "wrong at pi", "")],
+    "06-unit-quaternions": [
+        ("quat_mult", "def quat_mult(p, q):\n    return ol.quat_normalize(ol.quat_multiply(p, q))",
+         "incorrect", "normalised product", ""),
+        ("R_q", "_M = S.quat_to_matrix()\nR_q = sp.BlockMatrix([[_M[:, :1], _M[:, 1:]]])",
+         "correct", None, "")],
+}
+
+
+@pytest.mark.parametrize("name", list(NAMED_CASES))
+def test_the_named_cases_get_the_same_verdict_through_orientlab_grade_as_in_check(tmp_path, name):
+    """Each case the issue names, in its notebook, graded by a real grading kernel with a course
+    secret (hidden inputs too): the status and the named mistake that check() gives in the
+    notebook, and the grade's points follow the status."""
+    from test_grading import CELL_TIMEOUT, replace_answer, source
+
+    from orientlab.checker.core import judge_payload
+    from orientlab.grading.kernel import notebook_exercises, run_notebook
+
+    nb = source(name)
+    env: dict = {}
+    exec("from orientlab.notebook import *", env)                       # noqa: S102
+    for variable, code, *_ in NAMED_CASES[name]:
+        nb = replace_answer(nb, variable, code)
+        exec(code, env)                                                  # noqa: S102
+    exercises = notebook_exercises(name)
+    secret = b"a course secret for the named cases"
+    report = run_notebook(nb, tmp_path, exercises, cell_timeout=CELL_TIMEOUT, timeout=240,
+                          memory_mb=2048, notebook_name=name, secret=secret)
+    graded = {r["exercise_id"]: r for r in judge_payload(exercises, report.payload, "", secret)}
+    by_variable = {ex.variable: ex for ex in exercises}
+    for variable, _, status, diagnosis, words in NAMED_CASES[name]:
+        ex = by_variable[variable]
+        check = quiet_check(ex.id, env[variable])
+        got = graded[ex.id]
+        assert (check.status, check.diagnosis) == (status, diagnosis), (variable, check.message)
+        assert (got["status"], got["diagnosis"]) == (status, diagnosis), (variable, got["message"])
+        assert words in check.message and words in got["message"], (variable, got["message"])
+        assert got["score"] == (ex.points if status == "correct" else 0), got
