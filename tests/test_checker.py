@@ -240,6 +240,10 @@ MISTAKES = [
     ("axis_angle.rodrigues", lambda a, t: _rodrigues_hand(a, t / 2), "half angle"),
     ("axis_angle.rodrigues", lambda a, t: np.cos(t) * np.eye(3) + (1 - np.cos(t)) * np.outer(a, a)
      + np.sin(t) * ol.hat(a), "unnormalised axis"),
+    ("axis_angle.rodrigues", lambda a, t: np.eye(3) + t * ol.hat(np.asarray(a) / np.linalg.norm(a))
+     if abs(t) < 1e-3 else _rodrigues_hand(a, t), "small angle shortcut"),
+    ("quaternion.from_axis_angle", lambda a, t: np.r_[1.0, t / 2 * np.asarray(a) / np.linalg.norm(a)]
+     if abs(t) < 1e-3 else _qaa_hand(a, t), "small angle shortcut"),
     ("quaternion.multiply", lambda p, q: _mult_hand(q, p), "reversed order"),
     ("quaternion.multiply", lambda p, q: p * q, "elementwise product"),
     ("quaternion.multiply", lambda p, q: ol.quat_normalize(ol.quat_multiply(p, q)), "normalised product"),

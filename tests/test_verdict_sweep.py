@@ -240,6 +240,8 @@ MISTAKES = {
     "axis_angle.rodrigues": [("first order below 1e-3", rodrigues_first_order),
                              ("sign flipped in (3, pi + 0.1)", rodrigues_wrong_near_pi)],
     "quaternion.from_axis_angle": [("first order below 1e-3", qaa_first_order)],
+    "quaternion.multiply": [("normalised product (wrong only for non-unit inputs)",
+                             lambda p, q: ol.quat_normalize(ol.quat_multiply(p, q)))],
     "axis_angle.from_matrix": [("no sign fix near pi", aa_no_sign_fix),
                                ("wrong angle in (3, pi)", aa_wrong_near_pi),
                                ("no near-pi branch", aa_no_pi_branch)],
@@ -407,6 +409,16 @@ def test_a_yaw_sign_error_in_the_lock_branch_is_named_as_such_for_every_secret()
     assert check.diagnosis == "lock yaw sign", check.message
     assert "with the wrong sign" in check.message
     assert {r.diagnosis for r in graded} == {"lock yaw sign"}
+
+
+@pytest.mark.parametrize("exercise_id, func", [("axis_angle.rodrigues", rodrigues_first_order),
+                                               ("quaternion.from_axis_angle", qaa_first_order)])
+def test_a_first_order_shortcut_is_named_as_such_not_float32(exercise_id, func):
+    """Wrong only at small angles, by about phi^2 / 2: 'small angle shortcut' in check() and for
+    every secret, never the 'computed in float32?' of a uniformly imprecise answer."""
+    check, graded = _verdicts(exercise_id, func)
+    assert check.diagnosis == "small angle shortcut" and "float32" not in check.message, check.message
+    assert {r.diagnosis for r in graded} == {"small angle shortcut"}
 
 
 # --- the named cases through a real `orientlab grade` kernel, as check() names them -------------

@@ -99,6 +99,22 @@ def _draw_axis_angle_of(rng):
     return (matrix_from_axis_angle(draw_axis(rng), rng.uniform(AWAY, np.pi - AWAY)),)
 
 
+def small_angle_shortcut(formula: str, exact: str) -> Diagnosis:
+    """Right for ordinary angles, wrong only for small ones: a first-order shortcut below some
+    threshold (``formula``), where the full form (``exact``) needs no branch."""
+    return Diagnosis(
+        "small angle shortcut",
+        "Right for ordinary angles, wrong for small ones: a shortcut there, such as the first "
+        f"order {formula}, is off by about φ²/2 and is not a rotation. The full formula is accurate "
+        "at small angles too: use it for every angle.",
+        test=wrong_at("small"), where=tagged("small"),
+        hint="Compare your result at φ = 1e-4 with the full formula: which terms did your small-angle "
+             "branch drop?",
+        stronger_hint=f"Remove the special case for small angles: {exact} needs no branch (at φ = 0 "
+                      "it gives the identity rotation).",
+        label="a first-order shortcut at small angles")
+
+
 def _rodrigues_raw_axis(axis, angle):
     v = np.asarray(axis, float)
     c, s = np.cos(angle), np.sin(angle)
@@ -148,6 +164,7 @@ EXERCISES = [
                       stronger_hint="R = cos(φ) 1 + (1 - cos(φ)) v v^T + sin(φ) v^ with φ itself: "
                                     "remove the / 2 (the half angle belongs to the quaternion).",
                       label="half the angle in Rodrigues' formula"),
+            small_angle_shortcut("I + φ v^", "cos(φ) 1 + (1 - cos(φ)) v v^T + sin(φ) v^"),
         ),
         hints=("The lecture's axis-angle slide builds R from v and φ in three terms: one along the "
                "identity, one along v v^T, one along v^ (with v a unit vector).",

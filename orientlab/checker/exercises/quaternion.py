@@ -15,7 +15,7 @@ from orientlab.quaternion import (
     quat_to_xyzw,
 )
 
-from .axis_angle import axis_angle_probes, draw_axis_angle
+from .axis_angle import axis_angle_probes, draw_axis_angle, small_angle_shortcut
 from .base import (
     AXIS_NOT_NORMALISED,
     ENTRYWISE_PRODUCT,
@@ -230,6 +230,7 @@ EXERCISES = [
                       stronger_hint="With a unit axis v, cos²(φ/2) + sin²(φ/2) |v|² = 1: normalise "
                                     "the axis and put no other factor in front.",
                       label="quaternion not of unit length"),
+            small_angle_shortcut("[1, (φ/2) v]", "[cos(φ/2), sin(φ/2) v]"),
         ),
         hints=("The real part of q holds the angle and the vector part the axis (the lecture's unit "
                "quaternion slide).",
