@@ -489,8 +489,30 @@ def _sympy_answers():
             th ** sp.Rational(1, 3), sp.sec(th) * sp.cos(th), sp.Float(1e-12) + sp.cos(th) ** 2,
             sp.log(2 + sp.cos(th)) + sp.asin(sp.sin(th) / 2) + sp.acos(sp.cos(th) / 3) + sp.atan(th),
             sp.tan(th) + sp.cot(th) + sp.csc(th) + sp.sinh(th / 7) + sp.cosh(th / 9) + sp.exp(th / 11),
-            sp.im(sp.exp(sp.I * th)) + sp.conjugate(sp.exp(sp.I * th)) * sp.exp(sp.I * th)]
+            sp.im(sp.exp(sp.I * th)) + sp.conjugate(sp.exp(sp.I * th)) * sp.exp(sp.I * th),
+            _switch(169)]                      # exp overflows to inf on the way: still finite
     return answers + [("principal.rot_x", sp.Matrix(3, 3, [e] * 9)) for e in edge]
+
+
+def _switch(r2):
+    """A smooth function of θ that is about 1 for θ² < r2 and about -1 beyond."""
+    return 1 - 2 / (1 + sp.exp(-5 * (th ** 2 - r2) / r2))
+
+
+@pytest.mark.parametrize("r2, where", [(169, "beyond"), (1e-6, "beyond"), (169, "inside"), (1e-6, "inside")],
+                         ids=["transpose for |θ| > 13", "transpose for |θ| > 1e-3",
+                              "transpose for |θ| < 13", "transpose for |θ| < 1e-3"])
+def test_an_answer_wrong_only_for_large_or_only_for_small_angles_is_incorrect(r2, where):
+    """Smooth (no sign, Abs, Piecewise), the transpose only on one side of |θ| = 13 or 1e-3: the
+    sample points reach |θ| of 1e-8 and 100, so check() and grading with any secret reject it."""
+    f = _switch(r2) if where == "beyond" else -_switch(r2)
+    c, s_ = sp.cos(S.theta), sp.sin(S.theta)
+    answer = sp.Matrix([[1, 0, 0], [0, c, -f * s_], [0, f * s_, c]])
+    ex = REGISTRY["principal.rot_x"]
+    assert ol.check(ex.id, answer).status == "incorrect"
+    item = read_answer(answer, "sympy", [])
+    for secret in (b"one", b"two", b"three"):
+        assert judge(ex, item, secret=secret).status == "incorrect"
 
 
 def test_the_tree_is_evaluated_as_sympy_evaluates_it():

@@ -95,47 +95,37 @@ def sample_points(ex, secret: bytes | None = None) -> np.ndarray:
     return np.concatenate(blocks)
 
 
-#: The functions of an answer's tree as numpy evaluates them (over complex numbers, as sympy's
-#: are defined; a value that is not real at some point is refused afterwards).
+#: The functions of an answer's tree as numpy evaluates them (what sympy's lambdify prints).
 _NUMPY = {"sin": np.sin, "cos": np.cos, "tan": np.tan, "cot": lambda x: 1 / np.tan(x),
           "sec": lambda x: 1 / np.cos(x), "csc": lambda x: 1 / np.sin(x), "asin": np.arcsin,
-          "acos": np.arccos, "atan": np.arctan, "sinh": np.sinh, "cosh": np.cosh, "exp": np.exp,
-          "log": np.log, "re": np.real, "im": np.imag, "conjugate": np.conjugate}
+          "acos": np.arccos, "atan": np.arctan, "atan2": np.arctan2, "sinh": np.sinh, "cosh": np.cosh,
+          "exp": np.exp, "log": np.log, "re": np.real, "im": np.imag, "conjugate": np.conjugate}
 _CONSTANTS = {"pi": math.pi, "E": math.e, "I": 1j}
 
 
-class _NotReal(Exception):
-    """A value that cannot be taken further (atan2 of a number that is not real)."""
-
-
 def _tree_values(node, env):
-    """The values of a tree (coerce.to_tree) at all points at once: a complex array, shape (n,),
-    or a number.  ``env``: symbol name -> its values at the points."""
+    """The values of a tree (coerce.to_tree) at all points at once, with the arithmetic sympy's
+    lambdify gives it: numbers as Python numbers, each symbol a float array of its values at the
+    points (``env``), numpy's functions; real unless the tree has I in it."""
     head, rest = node[0], node[1:]
     if head == "Symbol":
         return env[rest[0]]
     if head == "Integer":
-        return complex(int(rest[0]))
+        return int(rest[0])
     if head == "Rational":
-        return complex(int(rest[0]) / int(rest[1]))
+        return int(rest[0]) / int(rest[1])
     if head == "Float":
-        return complex(float(rest[0]))
+        return float(rest[0])
     if head in _CONSTANTS:
-        return complex(_CONSTANTS[head])
+        return _CONSTANTS[head]
     args = [_tree_values(a, env) for a in rest]
     if head == "Add":
         return functools.reduce(lambda a, b: a + b, args)
     if head == "Mul":
         return functools.reduce(lambda a, b: a * b, args)
     if head == "Pow":
-        base, expo = args
-        return np.power(np.asarray(base, complex), expo)
-    if head == "atan2":
-        y, x = (np.asarray(a, complex) for a in args)
-        if np.abs(y.imag).max(initial=0) > 0 or np.abs(x.imag).max(initial=0) > 0:
-            raise _NotReal
-        return np.arctan2(y.real, x.real).astype(complex)
-    return _NUMPY[head](np.asarray(args[0], complex))
+        return args[0] ** args[1]
+    return _NUMPY[head](*args)
 
 
 def _evaluate_tree(tree, names, points):
@@ -145,12 +135,12 @@ def _evaluate_tree(tree, names, points):
     if type(tree) is not list or tree[:3] != ["Matrix", 3, 3] or len(tree) != 12:
         return None
     points = np.asarray(points, float)
-    env = {name: points[:, i].astype(complex) for i, name in enumerate(names)}
+    env = {name: points[:, i].copy() for i, name in enumerate(names)}
     n = len(points)
     with np.errstate(all="ignore"):
         try:
             entries = [np.broadcast_to(np.asarray(_tree_values(e, env), complex), (n,)) for e in tree[3:]]
-        except (_NotReal, KeyError, TypeError, ValueError, ZeroDivisionError, OverflowError):
+        except (KeyError, TypeError, ValueError, ArithmeticError):
             return None
         v = np.stack(entries, axis=1).reshape(n, 3, 3)
         if not np.isfinite(v).all():
