@@ -503,3 +503,27 @@ def test_the_named_cases_get_the_same_verdict_through_orientlab_grade_as_in_chec
         assert (got["status"], got["diagnosis"]) == (status, diagnosis), (variable, got["message"])
         assert words in check.message and words in got["message"], (variable, got["message"])
         assert got["score"] == (ex.points if status == "correct" else 0), got
+
+
+def _rodrigues_by_sympy(axis, angle):
+    import sympy as sp
+
+    from orientlab import symbolic as S
+    v = np.asarray(axis, float) / np.linalg.norm(axis)
+    return np.array(S.rodrigues(sp.Matrix(v), sp.Float(angle)).evalf(), dtype=float)
+
+
+@pytest.mark.parametrize("exercise_id, func, called", [
+    ("axis_angle.rodrigues", _rodrigues_by_sympy, "symbolic.rodrigues"),
+    ("quaternion.from_axis_angle", lambda a, t: ol.quat_from_matrix(ol.matrix_from_axis_angle(a, t)),
+     "quaternion.quat_from_matrix")])
+def test_delegation_through_symbolic_or_another_conversion_is_flagged(exercise_id, func, called):
+    """S.rodrigues(...) for rodrigues, quat_from_matrix(matrix_from_axis_angle(...)) for
+    q_from_axis_angle: the note in check(), the reason to review at grading, the verdict as it is."""
+    ex = REGISTRY[exercise_id]
+    check = quiet_check(exercise_id, func)
+    assert any("orientlab's own" in n and called in n for n in check.notes), check.notes
+    secret = b"a secret for delegation"
+    probes = ex.all_probes(secret)
+    graded = judge(ex, read_answer(func, "function", [p.args for p in probes]), probes=probes, secret=secret)
+    assert graded.status == check.status and graded.review and called in graded.review, graded.review
