@@ -220,6 +220,7 @@ MISTAKES = [
     ("composition.point", lambda R, x: (R * x).sum(axis=0), "elementwise product"),
     ("composition.normalize", _svd_without_det_fix, "reflection"),
     ("composition.normalize", lambda M: M, "not orthonormal"),
+    ("composition.normalize", lambda M: M / np.linalg.norm(M, axis=0), "columns normalised"),
     ("composition.normalize", _gram_schmidt, "gram-schmidt"),
     ("composition.normalize", lambda M: np.linalg.qr(M)[0], "qr reflection"),      # plain QR
     ("composition.normalize", lambda M: ol.project_to_so3(M) @ ol.rot_x(1e-3), "not nearest"),

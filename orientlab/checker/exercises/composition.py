@@ -70,10 +70,19 @@ def _draw_drifted(rng):
     return (draw_rotation(rng) + 1e-3 * rng.standard_normal((3, 3)),)
 
 
+def _orthonormal(o) -> bool:
+    return bool(np.isfinite(o).all()) and np.abs(o.T @ o - np.eye(3)).max() <= 1e-6
+
+
 def _reflection_output(outputs, probes, wrong):
-    """An orthonormal result with det -1 for some input: U V^T without the det fix."""
-    return any(np.isfinite(o).all() and np.linalg.det(o) < 0
-               and np.abs(o.T @ o - np.eye(3)).max() <= 1e-6 for o in outputs)
+    """Every result orthonormal, and det -1 for some input: U V^T without the det fix (a result
+    that is not orthonormal elsewhere is another mistake, columns divided by their lengths say)."""
+    return all(_orthonormal(o) for o in outputs) and any(np.linalg.det(o) < 0 for o in outputs)
+
+
+def _columns_normalised(M):
+    """Each column divided by its length: unit columns, not perpendicular ones."""
+    return M / np.linalg.norm(M, axis=0)
 
 
 def _qr_reflection(outputs, probes, wrong):
@@ -186,6 +195,17 @@ EXERCISES = [
         reference=project_to_so3, output="matrix", probes=_probes_normalize, draw=_draw_drifted,
         section="Normalisation",
         diagnoses=(
+            Diagnosis("columns normalised",
+                      "You divided each column by its length: the columns are unit vectors, but not "
+                      "perpendicular to each other, so the result is not a rotation (and for an input "
+                      "near a reflection it keeps det -1). The nearest rotation comes from the SVD: "
+                      "U diag(1, 1, det(U V^T)) V^T.", variant=_columns_normalised,
+                      hint="Unit columns are not enough: a rotation's columns are also perpendicular "
+                           "(R^T R = 1).",
+                      stronger_hint="Replace the division by the column lengths by the SVD: U, S, Vt = "
+                                    "np.linalg.svd(M), then U @ np.diag([1, 1, d]) @ Vt with "
+                                    "d = np.linalg.det(U @ Vt).",
+                      label="columns divided by their lengths, not made perpendicular"),
             Diagnosis("qr reflection",
                       "For one input your result has det = -1 (a reflection, not a rotation), and "
                       "where it is a rotation it is not the nearest one: that is QR or Gram-Schmidt, "
