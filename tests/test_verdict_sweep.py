@@ -26,9 +26,11 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import sympy as sp
 from scipy.spatial.transform import Rotation
 
 import orientlab as ol
+from orientlab import symbolic as S
 from orientlab.checker.core import dependencies, judge, quiet_check
 from orientlab.checker.exercises import REGISTRY
 from orientlab.checker.probes import read_answer
@@ -506,9 +508,6 @@ def test_the_named_cases_get_the_same_verdict_through_orientlab_grade_as_in_chec
 
 
 def _rodrigues_by_sympy(axis, angle):
-    import sympy as sp
-
-    from orientlab import symbolic as S
     v = np.asarray(axis, float) / np.linalg.norm(axis)
     return np.array(S.rodrigues(sp.Matrix(v), sp.Float(angle)).evalf(), dtype=float)
 
