@@ -495,8 +495,9 @@ def _sympy_answers():
 
 
 def _switch(r2):
-    """A smooth function of θ that is about 1 for θ² < r2 and about -1 beyond."""
-    return 1 - 2 / (1 + sp.exp(-5 * (th ** 2 - r2) / r2))
+    """A smooth function of θ that is 1 for θ² < r2 and -1 beyond, to double precision a few
+    percent of r2 away (sharp enough that no sample point sees anything in between)."""
+    return 1 - 2 / (1 + sp.exp(-2000 * (th ** 2 - r2) / r2))
 
 
 @pytest.mark.parametrize("r2, where", [(169, "beyond"), (1e-6, "beyond"), (169, "inside"), (1e-6, "inside")],
