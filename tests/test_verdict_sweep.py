@@ -26,9 +26,11 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import sympy as sp
 from scipy.spatial.transform import Rotation
 
 import orientlab as ol
+from orientlab import symbolic as S
 from orientlab.checker.core import dependencies, judge, quiet_check
 from orientlab.checker.exercises import REGISTRY
 from orientlab.checker.probes import read_answer
@@ -192,6 +194,15 @@ def rpy_lock_branch_from_plus_90(R):
     return np.arctan2(R[2, 1], R[2, 2]), pitch, np.arctan2(R[1, 0], R[0, 0])
 
 
+def rpy_lock_yaw_sign(R):
+    """The notebook's lock branch with yaw = atan2(r12, r22): the sign wrong only at +-90 degrees."""
+    c = np.hypot(R[0, 0], R[1, 0])
+    pitch = np.arctan2(-R[2, 0], c)
+    if c < 1e-12:
+        return 0.0, pitch, np.arctan2(R[0, 1], R[1, 1])
+    return np.arctan2(R[2, 1], R[2, 2]), pitch, np.arctan2(R[1, 0], R[0, 0])
+
+
 def rpy_wrong_for_steep_pitch(R):
     """Right except for pitch in (1.2, 1.5) rad, where the yaw sign is flipped."""
     r, p, y = ol.rpy_from_matrix(R)
@@ -231,13 +242,16 @@ MISTAKES = {
     "axis_angle.rodrigues": [("first order below 1e-3", rodrigues_first_order),
                              ("sign flipped in (3, pi + 0.1)", rodrigues_wrong_near_pi)],
     "quaternion.from_axis_angle": [("first order below 1e-3", qaa_first_order)],
+    "quaternion.multiply": [("normalised product (wrong only for non-unit inputs)",
+                             lambda p, q: ol.quat_normalize(ol.quat_multiply(p, q)))],
     "axis_angle.from_matrix": [("no sign fix near pi", aa_no_sign_fix),
                                ("wrong angle in (3, pi)", aa_wrong_near_pi),
                                ("no near-pi branch", aa_no_pi_branch)],
     "euler.rpy_from_matrix": [("locked below cos(pitch) 1e-5", rpy_snaps_below(1e-5)),
                               ("locked below cos(pitch) 1e-3", rpy_snaps_below(1e-3)),
                               ("yaw sign wrong for pitch in (1.2, 1.5)", rpy_wrong_for_steep_pitch),
-                              ("lock branch from the +90 matrix only", rpy_lock_branch_from_plus_90)],
+                              ("lock branch from the +90 matrix only", rpy_lock_branch_from_plus_90),
+                              ("yaw sign wrong in the lock branch", rpy_lock_yaw_sign)],
 }
 
 
@@ -388,3 +402,127 @@ def test_a_lock_branch_wrong_on_one_side_is_named_with_its_side():
     check = quiet_check("euler.rpy_from_matrix", rpy_lock_branch_from_plus_90)
     assert check.diagnosis == "lock branch wrong at -90", check.message
     assert "right at pitch = +90 degrees and wrong at -90" in check.message
+
+
+def test_a_yaw_sign_error_in_the_lock_branch_is_named_as_such_for_every_secret():
+    """Its own name, not 'no lock branch': in check() and at grading for every secret (the sweep
+    above requires the grader's name to be check()'s; this, that the name is the right one)."""
+    check, graded = _verdicts("euler.rpy_from_matrix", rpy_lock_yaw_sign)
+    assert check.diagnosis == "lock yaw sign", check.message
+    assert "with the wrong sign" in check.message
+    assert {r.diagnosis for r in graded} == {"lock yaw sign"}
+
+
+@pytest.mark.parametrize("exercise_id, func", [("axis_angle.rodrigues", rodrigues_first_order),
+                                               ("quaternion.from_axis_angle", qaa_first_order)])
+def test_a_first_order_shortcut_is_named_as_such_not_float32(exercise_id, func):
+    """Wrong only at small angles, by about phi^2 / 2: 'small angle shortcut' in check() and for
+    every secret, never the 'computed in float32?' of a uniformly imprecise answer."""
+    check, graded = _verdicts(exercise_id, func)
+    assert check.diagnosis == "small angle shortcut" and "float32" not in check.message, check.message
+    assert {r.diagnosis for r in graded} == {"small angle shortcut"}
+
+
+# --- the named cases through a real `orientlab grade` kernel, as check() names them -------------
+
+_GRAM_SCHMIDT = '''def normalize_rotation(M):
+    Q, R = np.linalg.qr(M)
+    Q = Q * np.sign(np.diag(R))
+    return Q if np.linalg.det(Q) > 0 else Q * [1, 1, -1]'''
+_YAW_SIGN = '''def rpy_from_R(R):
+    c = np.hypot(R[0, 0], R[1, 0])
+    pitch = np.arctan2(-R[2, 0], c)
+    if c < 1e-12:
+        return 0.0, pitch, np.arctan2(R[0, 1], R[1, 1])
+    return np.arctan2(R[2, 1], R[2, 2]), pitch, np.arctan2(R[1, 0], R[0, 0])'''
+_NO_SIGN_FIX = '''def axis_angle_of(R):
+    angle = np.arccos(np.clip((np.trace(R) - 1) / 2, -1, 1))
+    if angle < 1e-12:
+        return np.array([1.0, 0.0, 0.0]), 0.0
+    if np.pi - angle > 1e-3:
+        w = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
+        return w / np.linalg.norm(w), angle
+    v = np.sqrt(np.maximum(np.diag(R) + 1, 0) / 2)
+    return v / np.linalg.norm(v), angle'''
+
+#: notebook -> [(answer variable, the cell that defines it, status, named mistake, words in the message)]
+NAMED_CASES = {
+    "01-orientation-and-so3": [
+        ("F", "import fractions\nF = np.array([[fractions.Fraction(1), 0, 0], [0, 1, 0], "
+              "[0, 0, fractions.Fraction(-1)]], dtype=object)", "correct", None, "")],
+    "02-principal-rotations": [
+        ("R_x", "R_x = S.rot_x() + sp.Float(1e-12) * sp.ones(3, 3)", "incorrect", "unknown",
+         "provably not the reference's"),
+        ("R_y", "R_y = S.rot_y().subs(S.theta, sp.Symbol('θ'))", "invalid", None, "new symbol named 'θ'"),
+        ("R_z", "R_z = S.rot_z(sp.rad(S.theta))", "incorrect", "degrees", "")],
+    "03-points-and-composition": [
+        ("transform_point", "from collections import namedtuple\nP = namedtuple('P', 'x y z')\n"
+                            "def transform_point(R_ab, x_b):\n    return P(*(R_ab @ x_b))",
+         "correct", None, ""),
+        ("compose", "import time\ndef compose(R_ab, R_bc):\n    time.sleep(0.15)\n    return R_ab @ R_bc",
+         "correct", None, ""),
+        ("normalize_rotation", _GRAM_SCHMIDT, "incorrect", "gram-schmidt", "")],
+    "04-euler-angles": [
+        ("R_rpy", "R_rpy = S.rot_z(sp.rad(S.theta3)) * S.rot_y(sp.rad(S.theta2)) * S.rot_x(sp.rad(S.theta1))",
+         "incorrect", "degrees", ""),
+        ("rpy_from_R", _YAW_SIGN, "incorrect", "lock yaw sign", "")],
+    "05-axis-angle": [("axis_angle_of", _NO_SIGN_FIX, "incorrect", "wrong at pi", "")],
+    "06-unit-quaternions": [
+        ("quat_mult", "def quat_mult(p, q):\n    return ol.quat_normalize(ol.quat_multiply(p, q))",
+         "incorrect", "normalised product", ""),
+        ("R_q", "_M = S.quat_to_matrix()\nR_q = sp.BlockMatrix([[_M[:, :1], _M[:, 1:]]])",
+         "correct", None, "")],
+}
+
+
+@pytest.mark.parametrize("name", list(NAMED_CASES))
+def test_the_named_cases_get_the_same_verdict_through_orientlab_grade_as_in_check(tmp_path, name):
+    """Each case the issue names, in its notebook, graded by a real grading kernel with a course
+    secret (hidden inputs too): the status and the named mistake that check() gives in the
+    notebook, and the grade's points follow the status."""
+    from test_grading import CELL_TIMEOUT, replace_answer, source
+
+    from orientlab.checker.core import judge_payload
+    from orientlab.grading.kernel import notebook_exercises, run_notebook
+
+    nb = source(name)
+    env: dict = {}
+    exec("from orientlab.notebook import *", env)                       # noqa: S102
+    for variable, code, *_ in NAMED_CASES[name]:
+        nb = replace_answer(nb, variable, code)
+        exec(code, env)                                                  # noqa: S102
+    exercises = notebook_exercises(name)
+    secret = b"a course secret for the named cases"
+    report = run_notebook(nb, tmp_path, exercises, cell_timeout=CELL_TIMEOUT, timeout=240,
+                          memory_mb=2048, notebook_name=name, secret=secret)
+    graded = {r["exercise_id"]: r for r in judge_payload(exercises, report.payload, "", secret)}
+    by_variable = {ex.variable: ex for ex in exercises}
+    for variable, _, status, diagnosis, words in NAMED_CASES[name]:
+        ex = by_variable[variable]
+        check = quiet_check(ex.id, env[variable])
+        got = graded[ex.id]
+        assert (check.status, check.diagnosis) == (status, diagnosis), (variable, check.message)
+        assert (got["status"], got["diagnosis"]) == (status, diagnosis), (variable, got["message"])
+        assert words in check.message and words in got["message"], (variable, got["message"])
+        assert got["score"] == (ex.points if status == "correct" else 0), got
+
+
+def _rodrigues_by_sympy(axis, angle):
+    v = np.asarray(axis, float) / np.linalg.norm(axis)
+    return np.array(S.rodrigues(sp.Matrix(v), sp.Float(angle)).evalf(), dtype=float)
+
+
+@pytest.mark.parametrize("exercise_id, func, called", [
+    ("axis_angle.rodrigues", _rodrigues_by_sympy, "symbolic.rodrigues"),
+    ("quaternion.from_axis_angle", lambda a, t: ol.quat_from_matrix(ol.matrix_from_axis_angle(a, t)),
+     "quaternion.quat_from_matrix")])
+def test_delegation_through_symbolic_or_another_conversion_is_flagged(exercise_id, func, called):
+    """S.rodrigues(...) for rodrigues, quat_from_matrix(matrix_from_axis_angle(...)) for
+    q_from_axis_angle: the note in check(), the reason to review at grading, the verdict as it is."""
+    ex = REGISTRY[exercise_id]
+    check = quiet_check(exercise_id, func)
+    assert any("orientlab's own" in n and called in n for n in check.notes), check.notes
+    secret = b"a secret for delegation"
+    probes = ex.all_probes(secret)
+    graded = judge(ex, read_answer(func, "function", [p.args for p in probes]), probes=probes, secret=secret)
+    assert graded.status == check.status and graded.review and called in graded.review, graded.review

@@ -34,7 +34,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-import orientlab as ol
+from orientlab.axis_angle import matrix_from_axis_angle
+from orientlab.euler import matrix_from_rpy
 
 from .coerce import AnswerError, to_float_array
 
@@ -48,6 +49,16 @@ TYPED = 1e-6
 #: textbook arcsin / arccos formulas; SciPy's as_euler, which snaps to the lock within 1e-7,
 #: loses 2e-7). Probes tagged "near singular" (exercises.base.NEAR_SINGULAR) are judged with it.
 CONDITIONED = 1e-6
+#: Results looser than their tolerance but within this are "right to low precision" (float32 or
+#: rounding); off only on hidden grading inputs and within this, an answer keeps its points and is
+#: flagged for review.
+LOW_PRECISION = 1e-4
+
+
+def decade(x: float) -> str:
+    """A tolerance as the messages write it: 1e-4, 1e-08 -> 1e-8."""
+    mantissa, exponent = f"{x:.0e}".split("e")
+    return f"{mantissa}e{int(exponent)}"
 
 
 @dataclass(frozen=True)
@@ -119,7 +130,7 @@ class RpyOutput(Output):
         tol = self.tol if tol is None else tol
         if not np.isfinite(a).all() or np.abs(a).max() > 1e6:
             return False
-        return _geodesic(ol.matrix_from_rpy(*a), ol.matrix_from_rpy(*b)) <= tol
+        return _geodesic(matrix_from_rpy(*a), matrix_from_rpy(*b)) <= tol
 
 
 @dataclass(frozen=True)
@@ -144,8 +155,8 @@ class AxisAngleOutput(Output):
         if not np.isfinite(a).all() or abs(float(np.linalg.norm(a[:3])) - 1.0) > 1e-6 \
                 or abs(a[3]) > 1e6:
             return False
-        A = ol.matrix_from_axis_angle(a[:3], a[3])
-        return _geodesic(A, ol.matrix_from_axis_angle(b[:3], b[3])) <= tol
+        A = matrix_from_axis_angle(a[:3], a[3])
+        return _geodesic(A, matrix_from_axis_angle(b[:3], b[3])) <= tol
 
 
 def _flat(nested) -> list:
