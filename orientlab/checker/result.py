@@ -8,12 +8,16 @@ from dataclasses import dataclass, field
 
 STATUSES = ("correct", "incorrect", "not-attempted", "invalid")
 
-_STYLE = {
-    "correct": ("#e6f4ea", "#1e7e34", "\u2714 Correct"),
-    "incorrect": ("#fdecea", "#b02a37", "\u2718 Not yet"),
-    "not-attempted": ("#f1f3f5", "#495057", "\u25cb Not attempted"),
-    "invalid": ("#fff4e5", "#a15c00", "? Cannot read the answer"),
-}
+#: The mark of each status, so that it reads without colour (the check cell, the feedback, the
+#: class report's tables).
+STATUS_ICONS = {"correct": "\u2714", "incorrect": "\u2718", "not-attempted": "\u25cb", "invalid": "?"}
+
+_STYLE = {status: (bg, fg, f"{STATUS_ICONS[status]} {words}") for status, (bg, fg, words) in {
+    "correct": ("#e6f4ea", "#1e7e34", "Correct"),
+    "incorrect": ("#fdecea", "#b02a37", "Not yet"),
+    "not-attempted": ("#f1f3f5", "#495057", "Not attempted"),
+    "invalid": ("#fff4e5", "#a15c00", "Cannot read the answer"),
+}.items()}
 
 
 def _inline_code(text: str) -> str:

@@ -27,6 +27,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 from ..checker.exercises import REGISTRY
+from ..checker.result import STATUS_ICONS
 from . import gradebook
 from .gradebook import REVIEW  # noqa: F401 - where the grader takes it from
 from .options import GradingError
@@ -154,8 +155,6 @@ def export_csv(conn, path: Path) -> None:
     write_atomic(path, buf.getvalue())
 
 
-#: The mark of each status, so that it reads without colour (the feedback, the report's tables).
-STATUS_ICONS = {"correct": "✔", "incorrect": "✘", "not-attempted": "○", "invalid": "?"}
 
 
 def feedback_markdown(conn, student: str) -> str:
