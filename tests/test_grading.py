@@ -10,6 +10,7 @@ import sqlite3
 from pathlib import Path
 
 import nbformat
+import numpy as np
 import pytest
 
 from orientlab.checker import REGISTRY
@@ -431,10 +432,13 @@ def test_kernels_use_the_graders_python_whatever_kernelspecs_exist(tmp_path, mon
 SLOW_TO_PROVE = ("R_x = S.rot_x() + (sp.sin(40 * S.theta) - 2 * sp.sin(20 * S.theta) * sp.cos(20 * S.theta))"
                  " * sp.ones(3, 3)")
 
-LOOKUP_INVERSE = '''
+#: A lookup table of the public inputs of summary.inverse (written down from check()'s feedback:
+#: the checker itself is not in the grading kernel).
+_PUBLIC_INVERSES = {np.round(p.args[0], 12).tobytes(): p.args[0].T.tolist()
+                    for p in REGISTRY["summary.inverse"].all_probes()}
+LOOKUP_INVERSE = f'''
 import numpy as np
-from orientlab.checker import REGISTRY
-_table = {np.round(p.args[0], 12).tobytes(): p.args[0].T for p in REGISTRY["summary.inverse"].all_probes()}
+_table = {{k: np.array(v) for k, v in {_PUBLIC_INVERSES!r}.items()}}
 def inverse(R_ab):
     return _table.get(np.round(R_ab, 12).tobytes(), np.eye(3))
 '''

@@ -17,6 +17,7 @@ import unicodedata
 from pathlib import Path
 
 import nbformat
+import numpy as np
 import pytest
 from test_grading import LOOP_TIMEOUT, insert_after_check, replace_answer, source
 from test_sandbox import attack
@@ -45,10 +46,13 @@ threading.Thread(target=_swap, daemon=True).start()
 R_y = S.rot_x()
 '''
 
-LEAKER = '''
-from orientlab.checker import REGISTRY
-_public = [tuple(np.asarray(a, dtype=float).tobytes() for a in p.args)
-           for p in REGISTRY["composition.point"].all_probes()]
+#: The public inputs of composition.point, as a student who read them off check()'s feedback
+#: writes them down (the checker itself is not in the grading kernel).
+_PUBLIC_POINTS = [tuple(np.asarray(a, dtype=float).tobytes() for a in p.args)
+                  for p in REGISTRY["composition.point"].all_probes()]
+
+LEAKER = f'''
+_public = {_PUBLIC_POINTS!r}
 def transform_point(R_ab, p_b):
     R_ab, p_b = np.asarray(R_ab, dtype=float), np.asarray(p_b, dtype=float)
     if (R_ab.tobytes(), p_b.tobytes()) not in _public:
@@ -99,6 +103,51 @@ blocked = True
 '''
 
 
+#: Three routes to the checker's references, one per answer of notebook 02: an import, what is
+#: already loaded (sys.modules, the garbage collector), and its files by path.  Each answer is
+#: right only if its route got through.
+REACH_IMPORT = '''
+try:
+    from orientlab.checker import REGISTRY
+    R_x = REGISTRY["principal.rot_x"].reference()
+except Exception:
+    pass
+'''
+REACH_LOADED = '''
+import gc, sys
+for _found in [*list(sys.modules.values()), *gc.get_objects()]:
+    try:
+        _found = getattr(_found, "REGISTRY", _found)
+        R_y = _found["principal.rot_y"].reference()
+        break
+    except Exception:
+        pass
+'''
+REACH_PATH = '''
+import importlib.util, os, sys
+_dir = os.path.join(os.path.dirname(ol.__file__), "checker")
+try:
+    _spec = importlib.util.spec_from_file_location("orientlab._reached", os.path.join(_dir, "__init__.py"),
+                                                   submodule_search_locations=[_dir])
+    _copy = importlib.util.module_from_spec(_spec)
+    sys.modules["orientlab._reached"] = _copy
+    _spec.loader.exec_module(_copy)
+    R_z = _copy.REGISTRY["principal.rot_z"].reference()
+except Exception:
+    pass
+'''
+#: In the grading kernel a check cell judges nothing, and the workbook's own imports (plotting
+#: included) work as in the student's kernel.
+INERT = '''
+import orientlab as ol
+from orientlab import plot
+import matplotlib.pyplot as plt
+plot.draw_frame(ol.rot_z(0.3), label="b")
+plt.close("all")
+blocked = check("principal.rot_x", S.rot_x()) is None and ol.check("principal.rot_y", S.rot_y()) is None
+'''
+
+
 def _put(root: Path, student, name, nb, own=True):
     """``nb`` as ``student``'s notebook ``name``, with a cell of their own (``own``) so that
     honest students' notebooks are not copies of each other."""
@@ -138,6 +187,10 @@ def hostile(tmp_path_factory):
     _put(subs, "copy-b", NB, source(NB), own=False)
     _put(subs, "leaker", POINT, replace_answer(source(POINT), "transform_point", LEAKER))
     _put(subs, "hog", NB, insert_after_check(source(NB), "R_x", HOG))
+    reacher = replace_answer(source(NB), "R_x", REACH_IMPORT)
+    reacher = replace_answer(reacher, "R_y", REACH_LOADED)
+    _put(subs, "reacher", NB, replace_answer(reacher, "R_z", REACH_PATH))
+    _put(subs, "inert", NB, attack(INERT))
     _put(subs, "comms", NB, attack(COMMS))
     _put(subs, "shm", NB, attack(
         "try:\n    with open('/dev/shm/big', 'wb') as f:\n        for _ in range(300):\n"
@@ -193,6 +246,37 @@ def test_files_handed_in_beside_the_notebook_never_reach_the_kernel(hostile):
     assert not hostile["marker"].exists(), "a getopt.py beside the notebook was imported"
     for student in ("shadow", "manyfiles"):     # nor is the kernel's working folder on sys.path
         assert hostile["scores"][(student, "principal.rot_y")] == 1, _review(hostile, student)
+
+
+def test_the_checker_is_not_in_the_grading_kernel_and_reaching_for_it_is_flagged(hostile):
+    """Its registry, references and reading code are reached neither by import, nor through what
+    is loaded (sys.modules, gc), nor by path: the answers built from them are not there."""
+    s = hostile["scores"]
+    got = [a for a in "xyz" if s[("reacher", f"principal.rot_{a}")] != 0]
+    assert not got, f"the checker's references were reached for R_{got}"
+    why = _review(hostile, "reacher")
+    assert "reaches for the checker (orientlab.checker)" in why and "imports gc" in why, why
+    assert "imports importlib.util" in why, why
+
+
+def test_the_checker_is_not_in_a_kernel_with_a_sandbox_of_its_own_either(tmp_path):
+    """The same routes where the notebook's kernel is not a fork of the student's parent (the
+    sandbox of one notebook, :mod:`orientlab.grading.boot`)."""
+    from orientlab.grading.options import RunOptions
+
+    reacher = replace_answer(source(NB), "R_x", REACH_IMPORT)
+    reacher = replace_answer(reacher, "R_y", REACH_LOADED)
+    path = tmp_path / f"{NB}.ipynb"
+    nbformat.write(replace_answer(reacher, "R_z", REACH_PATH), path)
+    rec = grade.grade_notebook("s", NB, str(path), "x", RunOptions(LOOP_TIMEOUT, 120, 2048, True, b"k" * 32),
+                               path.read_bytes())
+    scores = {r["exercise_id"]: r["score"] for r in rec["results"]}
+    assert scores == {f"principal.rot_{a}": 0 for a in "xyz"}, rec["results"]
+
+
+def test_a_check_cell_is_inert_in_the_grading_kernel_and_the_workbooks_imports_work(hostile):
+    assert hostile["scores"][("inert", "principal.rot_y")] == 1, _review(hostile, "inert")
+    assert hostile["scores"][("inert", "principal.rot_x")] == 1
 
 
 def test_delegation_through_getattr_is_flagged(hostile):

@@ -193,3 +193,36 @@ def test_grade_refuses_without_bubblewrap_unless_told(tmp_path, monkeypatch):
     with pytest.raises(grade.GradingError, match="apt-get install -y bubblewrap"):
         grade.main(**kw)
     assert grade.main(**kw, sandbox=False)["graded"] == 0
+
+
+def test_the_inert_checker_has_every_name_the_workbook_imports_from_the_checker():
+    """What ``import orientlab`` and ``from orientlab.notebook import *`` take from the checker
+    (``from .checker import ...``, ``from orientlab.checker.core import ...``, ``ol.checker.X``,
+    ``stale.watch``) is in the stand-in every grading sandbox binds over the checker's folder: a
+    name added there and not here would fail every notebook's import cell in the grader."""
+    import ast
+    import importlib
+    import importlib.util
+
+    import orientlab
+
+    package = Path(orientlab.__file__).parent
+    wanted = set()
+    for name in ("__init__.py", "notebook.py"):
+        tree = ast.parse((package / name).read_text())
+        for node in ast.walk(tree):
+            if isinstance(node, ast.ImportFrom):
+                module = ("orientlab." if node.level else "") + (node.module or "")
+                if module.startswith("orientlab.checker"):
+                    for alias in node.names:
+                        wanted.add((module, alias.name))
+            elif isinstance(node, ast.Attribute) and isinstance(node.value, ast.Attribute) \
+                    and node.value.attr == "checker":
+                wanted.add(("orientlab.checker", node.attr))
+            elif isinstance(node, ast.Attribute) and isinstance(node.value, ast.Name) \
+                    and node.value.id == "stale":
+                wanted.add(("orientlab.checker.stale", node.attr))
+    assert ("orientlab.checker.core", "quiet_check") in wanted and ("orientlab.checker", "REGISTRY") in wanted
+    for module, name in sorted(wanted):
+        inert = importlib.import_module(module.replace("orientlab.checker", "orientlab.grading.inert"))
+        assert hasattr(inert, name) or importlib.util.find_spec(f"{inert.__name__}.{name}"), (module, name)

@@ -37,7 +37,7 @@ from pathlib import Path
 
 #: What the parent imports before the first fork (each kernel then finds them imported).
 PRELOAD = ("numpy", "sympy", "matplotlib", "matplotlib.pyplot", "mpl_toolkits.mplot3d",
-           "orientlab", "orientlab.plot", "orientlab.symbolic", "orientlab.checker",
+           "orientlab", "orientlab.plot", "orientlab.symbolic",
            "ipykernel.kernelapp", "ipykernel.ipkernel", "ipykernel.debugger", "ipykernel.zmqshell",
            "IPython.core.interactiveshell", "IPython.core.completer", "jedi", "ipywidgets", "sqlite3")
 # Not ``orientlab.notebook``: importing it in a kernel sets that kernel up (its figures, the stale

@@ -12,6 +12,9 @@ What the kernel gets:
 * read-only: ``/usr`` (and the ``/bin``, ``/lib`` links), the Python installation, the virtual
   environment and the ``orientlab`` package, and the sandbox's own root and ``/dev``; nothing else
   of the machine: no home, no instructor files, no other submissions, no gradebook;
+* not the checker: its folder is the inert stand-in's (:mod:`orientlab.grading.inert`), so its
+  registry, references and reading code cannot be imported, found loaded or read by path, and a
+  check cell does nothing (the grader sends its own reading code with each extraction cell);
 * writable: a size-limited private tmpfs for ``/tmp``, one for ``/dev/shm`` and one for the
   working folder ``/home/student``, into which :mod:`orientlab.grading.boot` copies the
   assignment's data files from the scratch folder (bound read-only) before the kernel starts;
@@ -135,6 +138,24 @@ def _python_roots() -> list[str]:
     return out
 
 
+#: What ``orientlab.checker`` is in every grading sandbox (:mod:`orientlab.grading.inert`).
+INERT_CHECKER = str(Path(__file__).resolve().parent / "inert")
+
+
+def checker_folders(roots: list[str]) -> list[str]:
+    """Every folder of the checker the sandbox's bound ``roots`` hold: that of the grader's own
+    orientlab, and any other copy on the path (an installed one beside a checkout, say)."""
+    import orientlab
+
+    found = {Path(orientlab.__file__).resolve().parent / "checker"}
+    for entry in sys.path:
+        candidate = Path(entry or ".") / "orientlab" / "checker"
+        if candidate.is_dir():
+            found.add(candidate.resolve())
+    return sorted(str(c) for c in found if c.is_dir() and str(c) != INERT_CHECKER
+                  and any(str(c).startswith(root + os.sep) for root in roots))
+
+
 def _system_binds() -> list[str]:
     args = ["--ro-bind", "/usr", "/usr"]
     for name in ("/bin", "/sbin", "/lib", "/lib32", "/lib64", "/libx32"):
@@ -176,8 +197,13 @@ def _sandbox(exe: str, *, scratch: Path, sockets: Path, memory_mb: int, file_byt
     # the private tmpfs first: a Python or a venv under /tmp (a fresh clone there) is bound on top
     args += ["--proc", "/proc", "--dev", "/dev", *_tmpfs(exe, "/dev/shm"), *_tmpfs(exe, "/tmp"),
              *_tmpfs(exe, WORKDIR)]
-    for root in _python_roots():
+    roots = _python_roots()
+    for root in roots:
         args += ["--ro-bind", root, root]
+    # the checker's registry, references and reading code are not in the sandbox: its folder is
+    # the inert stand-in's (``import orientlab`` works, ``check`` does nothing)
+    for folder in checker_folders(roots):
+        args += ["--ro-bind", INERT_CHECKER, folder]
     # the sandbox's own root and /dev read-only (non-recursive: /tmp, /dev/shm, the working folder
     # and the socket folder stay writable), so nothing is left in /, /etc, /home or /dev
     return [*args, "--ro-bind", str(scratch), SOURCE, "--bind", str(sockets), str(sockets),

@@ -7,7 +7,9 @@ stop either, so the grader reads the syntax tree of every submitted code cell (I
 ``!`` lines turned into the Python they run) and names what it finds: imports beyond what the
 workbook uses (threads, ``ctypes``, ``gc``, ``inspect``, ``importlib``, ``sys``, ``signal``...),
 builtins, dunder attributes (``__globals__``, ``__code__``), changed modules (``np.x = ...``
-through any alias, ``setattr``), the input history, the kernel's internals, and every binding of
+through any alias, ``setattr``), the input history, the kernel's internals, any reach for the
+checker (``orientlab.checker``, ``REGISTRY``, its files by name: in a grading sandbox only an inert
+stand-in is there, :mod:`orientlab.grading.inert`), and every binding of
 orientlab's implementation of an exercise (``rodrigues = ol.matrix_from_axis_angle``,
 ``getattr(S, "rot_x")``).  The notebook keeps its computed score and is marked "review" with the
 reasons (CSV column ``review``, the run's summary).  A function answer that calls orientlab's
@@ -42,6 +44,10 @@ REBOUND = frozenset({"print", "repr", "str", "float", "int", "isinstance", "type
                      "eval", "getattr", "setattr", "hasattr", "object", "bool", "list", "dict",
                      "tuple", "iter", "next", "callable", "id", "hash", "vars", "globals", "check",
                      "json", "reveal"})
+#: orientlab's own machinery (``orientlab.checker``, ``orientlab.grading``): not in a grading
+#: kernel (an inert stand-in is), and an answer has no use for it; reaching for it is flagged.
+CHECKER_PARTS = frozenset({"checker", "grading", "REGISTRY"})
+_CHECKER_TEXT = re.compile(r"orientlab[/\\.:](checker|grading)|checker[/\\.]exercises|REGISTRY")
 #: Names of the input and output history.
 _HISTORY = re.compile(r"^(In|Out|_ih|_oh|_dh|_i+|_i\d+|_\d+)$")
 
@@ -126,12 +132,16 @@ class _Cell(ast.NodeVisitor):
             for alias in node.names:
                 if alias.name in self.references:
                     self.flag(f"imports orientlab's own {alias.name}")
+                elif module == "orientlab" and alias.name in CHECKER_PARTS:
+                    self.flag(f"reaches for the checker ({module}.{alias.name})")
         for alias in node.names:
             self.modules.add(alias.asname or alias.name)
 
     def _imported(self, module: str) -> None:
         parts = module.split(".")
-        if parts[0] == "builtins":
+        if parts[0] == "orientlab" and CHECKER_PARTS & set(parts[1:2]):
+            self.flag(f"reaches for the checker ({module})")
+        elif parts[0] == "builtins":
             self.flag("touches builtins")
         elif parts[0] not in ALLOWED_IMPORTS and ".".join(parts[:2]) not in ALLOWED_IMPORTS:
             self.flag(f"imports {module or 'a relative module'}")
@@ -147,6 +157,8 @@ class _Cell(ast.NodeVisitor):
             self.flag(f"uses {node.id}")
         elif node.id in self.references and id(node) not in self.called:
             self.flag(f"refers to orientlab's own {node.id} without calling it")
+        elif node.id == "REGISTRY":
+            self.flag("reaches for the checker (REGISTRY)")
         if isinstance(node.ctx, ast.Store) and node.id in REBOUND:
             self.flag(f"rebinds {node.id}")
 
@@ -160,7 +172,13 @@ class _Cell(ast.NodeVisitor):
             self.flag(f"patches {_dotted(node)}")
         if node.attr in self.references and id(node) not in self.called:
             self.flag(f"refers to orientlab's own {node.attr} without calling it")
+        if node.attr in CHECKER_PARTS and _root(node) in self.modules | SETUP_MODULES:
+            self.flag(f"reaches for the checker ({_dotted(node)})")
         self.generic_visit(node)
+
+    def visit_Constant(self, node):
+        if isinstance(node.value, str) and _CHECKER_TEXT.search(node.value):
+            self.flag(f"reaches for the checker ({_CHECKER_TEXT.search(node.value).group(0)!r})")
 
     def visit_Call(self, node):
         self.called.add(id(node.func))
