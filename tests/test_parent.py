@@ -9,6 +9,7 @@ missing (CI installs it).
 """
 
 import sqlite3
+from pathlib import Path
 
 import nbformat
 import pytest
@@ -161,7 +162,7 @@ def _grade_the_solution(tmp_path) -> dict:
     return {ex: (status, reason, score) for status, reason, ex, score in rows}
 
 
-def test_a_forked_kernel_that_dies_before_answering_costs_nothing(monkeypatch, tmp_path):
+def test_a_forked_kernel_that_dies_before_answering_costs_nothing(monkeypatch, tmp_path, capsys):
     """A kernel forked by the parent that dies before it answers (no student code has run: never
     the student's doing, as under memory or process pressure) is not charged: the parent is given
     up and the notebook runs in a sandbox of its own, with every point."""
@@ -188,6 +189,33 @@ def test_a_forked_kernel_that_dies_before_answering_costs_nothing(monkeypatch, t
     got = _grade_the_solution(tmp_path)
     assert sessions == [None]                       # the forked kernel died, and was given up
     assert got == {e.id: ("graded", "", e.points) for e in REGISTRY.values() if e.notebook == NB}
+    said = capsys.readouterr().err
+    assert f"ann, {NB}: a kernel forked by the student's parent died before it answered (killed by " \
+           "SIGKILL" in said, said
+
+
+def test_why_a_forked_kernel_died_is_on_the_graders_log(monkeypatch, tmp_path, capsys):
+    """A forked kernel that fails to start says why on its standard error (here: its connection
+    file names a socket folder that is not there); the grader's log gives its exit status and the
+    end of what it said, and the notebook still gets every point."""
+    import json
+
+    from orientlab.grading import parent
+
+    started = parent.Parent.start
+
+    def start_on_a_broken_file(self, folder, connection):
+        info = json.loads(Path(connection).read_text())
+        broken = Path(connection).with_name("broken.json")
+        broken.write_text(json.dumps({**info, "ip": "/not-there/k"}))
+        return started(self, folder, str(broken))
+
+    monkeypatch.setattr(parent.Parent, "start", start_on_a_broken_file)
+    got = _grade_the_solution(tmp_path)
+    assert got == {e.id: ("graded", "", e.points) for e in REGISTRY.values() if e.notebook == NB}
+    said = capsys.readouterr().err
+    assert "died before it answered (exit status 1; its standard error: " in said, said
+    assert "ZMQError" in said and "/not-there/k" in said, said
 
 
 def test_a_long_tmpdir_still_grades(monkeypatch, tmp_path):
@@ -202,3 +230,33 @@ def test_a_long_tmpdir_still_grades(monkeypatch, tmp_path):
     assert _grade_the_solution(tmp_path) == {
         e.id: ("graded", "", e.points) for e in REGISTRY.values() if e.notebook == NB}
     assert not list(long.iterdir()), "the grader left scratch folders behind"
+
+
+def test_the_parents_clean_up_leaves_the_graders_connection_file(monkeypatch):
+    """With the scratch folders under /tmp (the default TMPDIR), the socket folder is bound inside
+    the sandbox's /tmp, which the parent empties before each fork: the connection file the grader
+    wrote for the next kernel stays (it was removed, and jupyter_client wrote it again while the
+    kernel started: a kernel that read it too early ran on TCP, unreachable, or read half a file
+    and died before it answered)."""
+    import json
+    import tempfile
+    import time
+
+    from orientlab.grading import kernel, parent
+
+    monkeypatch.setattr(tempfile, "tempdir", "/tmp")
+    with parent.Parent(2048, kernel.MAX_FILE_BYTES, 64) as p:
+        assert str(p.sockets).startswith("/tmp/")
+        (p.folder / "r").mkdir()
+        km = kernel._GraderKernelManager(kernel_name="python3", transport="ipc", ip=str(p.sockets / "k-x"),
+                                         connection_file=str(p.sockets / "kernel-x.json"))
+        km.write_connection_file()
+        written = Path(km.connection_file).read_text()
+        pid = p.start(p.folder / "r", km.connection_file)
+        assert Path(km.connection_file).exists() and Path(km.connection_file).read_text() == written
+        shell = p.sockets / f"k-x-{json.loads(written)['shell_port']}"
+        deadline = time.monotonic() + 60            # the kernel binds the sockets it was given
+        while time.monotonic() < deadline and not shell.exists():
+            assert p.poll(pid) is None, p.death()
+            time.sleep(0.1)
+        assert shell.exists(), p.death()

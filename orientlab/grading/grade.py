@@ -90,6 +90,8 @@ def grade_notebook(student: str, notebook: str, path: str | None, sha256: str | 
                 "review": bool(flags),
                 "results": [_zero(ex, "invalid", "Not graded: the notebook could not be run.")
                             for ex in exercises]}
+    for note in report.notes:       # the instructor's, not the student's: on the grader's log
+        print(f"orientlab grade: {shown(student)}, {notebook}: {note}", file=sys.stderr)
     reason = "; ".join(dict.fromkeys(report.reasons))
     results = judge_payload(exercises, report.payload, reason, key)
     by_reason: dict[str, list[str]] = {}

@@ -340,6 +340,9 @@ class RunReport:
     payload: dict | None = None
     reasons: list[str] = field(default_factory=list)
     seconds: float = 0.0
+    #: What the instructor should know that costs the student nothing (a forked kernel that died
+    #: before it answered, and how): logged by the grader, never a reason.
+    notes: list[str] = field(default_factory=list)
 
 
 def _limits(memory_mb: int, run_as: int | None = None):
@@ -473,10 +476,11 @@ def _client(nb, km, cell_timeout, workdir: Path) -> _QuietClient:
 
 
 def _forked_session(nb, cells, pending, workdir: Path, parent: Parent, *, cell_timeout,
-                    deadline) -> _Session | None:
+                    deadline, notes: list | None = None) -> _Session | None:
     """One kernel forked by the student's parent, then every process it left killed; None if the
     parent could not fork it, or the kernel it forked died before answering (no student code had
-    run): the parent is then given up and the caller starts a kernel of its own."""
+    run): the parent is then given up (``notes`` told how the kernel ended) and the caller starts
+    a kernel of its own."""
     token = secrets.token_hex(8)
     km = _GraderKernelManager(kernel_name="python3", transport="ipc", ip=str(parent.sockets / f"k-{token}"),
                               connection_file=str(parent.sockets / f"kernel-{token}.json"))
@@ -488,20 +492,24 @@ def _forked_session(nb, cells, pending, workdir: Path, parent: Parent, *, cell_t
     finally:
         parent.stop()
     if out.start_failed and not out.got and out.failed_cell is None:
+        if notes is not None:
+            notes.append(f"a kernel forked by the student's parent died before it answered "
+                         f"({printable(parent.death(), 1800)}); the notebook ran in a sandbox of its own")
         parent.kill()       # died before any student code ran: not the student's doing
         return None
     return None if out.parent_gone else out
 
 
 def _session(nb, cells: list[int], pending: list[dict], workdir: Path, *, cell_timeout, deadline,
-             memory_mb, sandboxed=False, run_as=None, parent: Parent | None = None) -> _Session:
+             memory_mb, sandboxed=False, run_as=None, parent: Parent | None = None,
+             notes: list | None = None) -> _Session:
     """One fresh kernel: run ``cells`` of ``nb``, then read back each pending answer.  Sandboxed,
     the kernel is a fork of the student's ``parent`` while it lives, else a sandbox of its own.
     With ``run_as`` (no sandbox) the kernel runs as that uid in its own control group where one
     can be made, its folder given to it, and every process of that uid is killed afterwards."""
     if sandboxed and parent is not None and parent.alive:
         out = _forked_session(nb, cells, pending, workdir, parent, cell_timeout=cell_timeout,
-                              deadline=deadline)
+                              deadline=deadline, notes=notes)
         if out is not None:
             return out
     if run_as is not None:
@@ -727,7 +735,7 @@ def run_notebook(nb, folder: Path, exercises: list[Exercise], *, cell_timeout: f
             copy_data_files(folder, workdir, DATA_FILES.get(notebook_name, ()))
             s = _session(nb, cells, pending, workdir, cell_timeout=cell_timeout,
                          deadline=deadline, memory_mb=memory_mb, sandboxed=sandboxed, run_as=run_as,
-                         parent=parent if forked else None)
+                         parent=parent if forked else None, notes=report.notes)
             payload.update(s.got)
             cell_errors.update(s.errors)
             if s.reason:

@@ -14,7 +14,9 @@ answering each on its stdout:
 * ``{"op": "poll"}``: the kernel's exit status, or null while it runs;
 * ``{"op": "signal", "signal": S}``: send a signal to the kernel;
 * ``{"op": "stop"}``: kill every process in the sandbox but this one (``kill(-1)`` in the
-  sandbox's pid namespace), however many a kernel left.
+  sandbox's pid namespace), however many a kernel left;
+* ``{"op": "death"}``: the last kernel's exit status and the end of its standard error
+  (:data:`KERNEL_STDERR`), for the grader to say why a kernel died before it answered.
 
 The child closes the command pipe before anything of the submission runs, and the parent is not
 dumpable (no process of the sandbox may trace it or open its ``/proc`` files), so a kernel can
@@ -28,6 +30,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import select
 import signal
 import subprocess
@@ -71,8 +74,9 @@ def _others() -> list[int]:
     return [int(p) for p in os.listdir("/proc") if p.isdigit() and int(p) not in (1, me)]
 
 
-def stop_all(rounds: int = 200) -> int:
-    """SIGKILL every other process of the sandbox until none is left; how many rounds it took."""
+def stop_all(rounds: int = 200, reaped: dict | None = None) -> int:
+    """SIGKILL every other process of the sandbox until none is left; how many rounds it took.
+    ``reaped`` (pid -> exit status) receives the children it collected."""
     for n in range(rounds):
         try:
             os.kill(-1, signal.SIGKILL)
@@ -80,11 +84,13 @@ def stop_all(rounds: int = 200) -> int:
             pass
         while True:
             try:
-                pid, _ = os.waitpid(-1, os.WNOHANG)
+                pid, code = os.waitpid(-1, os.WNOHANG)
             except ChildProcessError:
                 break
             if pid == 0:
                 break
+            if reaped is not None:
+                reaped[pid] = os.waitstatus_to_exitcode(code)
         if not _others():
             return n
         time.sleep(0.005)
@@ -109,10 +115,25 @@ def _open_up(path: str) -> None:
                     pass
 
 
-def empty(folder: str) -> None:
-    """Remove everything inside ``folder`` (which stays), whatever modes a kernel gave it."""
+def _mount_points() -> set[str]:
+    """The mount points of this (the sandbox's) mount namespace."""
+    try:
+        with open("/proc/self/mountinfo", encoding="utf-8", errors="replace") as f:
+            fields = [line.split() for line in f]
+    except OSError:
+        return set()
+    unescape = lambda p: re.sub(r"\\([0-7]{3})", lambda m: chr(int(m.group(1), 8)), p)  # noqa: E731
+    return {unescape(f[4]) for f in fields if len(f) > 4}
+
+
+def empty(folder: str, keep: set[str] | None = None) -> None:
+    """Remove everything inside ``folder`` (which stays), whatever modes a kernel gave it; never
+    what is mounted in it (``keep``: the mount points), such as the socket folder bound from the
+    grader (a TMPDIR under /tmp puts it in the sandbox's /tmp): the grader's connection file there
+    is the next kernel's."""
     import shutil
 
+    keep = _mount_points() if keep is None else keep
     try:
         os.chmod(folder, 0o755)
         names = os.listdir(folder)
@@ -120,6 +141,11 @@ def empty(folder: str) -> None:
         return
     for name in names:
         path = os.path.join(folder, name)
+        if path in keep:
+            continue
+        if any(m.startswith(path + os.sep) for m in keep) and not os.path.islink(path):
+            empty(path, keep)           # the folders leading to a mount point stay, emptied
+            continue
         try:
             if os.path.isdir(path) and not os.path.islink(path):
                 _open_up(path)
@@ -160,17 +186,33 @@ def remove_ipc() -> int:
     return removed
 
 
+#: Where a forked kernel's own standard error goes (in the sandbox's /tmp, emptied before each
+#: fork): what a kernel that dies before it answers said, for :meth:`Parent.death`.
+KERNEL_STDERR = "/tmp/.orientlab-kernel-stderr"
+#: How much of its end is told.
+STDERR_TAIL = 1500
+
+
 def _child(connection: str, workdir: str) -> None:
     """In the forked child: let go of the parent's pipes, then become the kernel."""
     from . import boot
 
     try:
         null = os.open(os.devnull, os.O_RDWR)
-        for fd in (0, 1, 2):
+        for fd in (0, 1):
             os.dup2(null, fd)
+        try:
+            os.dup2(os.open(KERNEL_STDERR, os.O_WRONLY | os.O_CREAT | os.O_TRUNC | os.O_NOFOLLOW, 0o600), 2)
+        except OSError:
+            os.dup2(null, 2)
         os.closerange(3, 1 << 16)
         _set_dumpable(True)
         boot.become_kernel(["-f", connection], workdir)
+    except BaseException:  # noqa: BLE001 - said on its standard error, for Parent.death
+        import traceback
+
+        traceback.print_exc()
+        os._exit(1)
     finally:
         os._exit(0)
 
@@ -202,6 +244,15 @@ def serve(commands, answers, source: str, workdir: str) -> None:
             kernel, status = _command(op, msg, kernel, status, say, source, workdir)
         except Exception as exc:  # noqa: BLE001 - say so; the grader decides
             say({"error": f"{type(exc).__name__}: {exc}"[:300]})
+
+
+def _stderr_tail() -> str:
+    try:
+        with open(KERNEL_STDERR, "rb") as f:
+            f.seek(max(0, os.fstat(f.fileno()).st_size - STDERR_TAIL))
+            return f.read(STDERR_TAIL).decode("utf-8", "replace")
+    except OSError:
+        return ""
 
 
 def _command(op, msg, kernel, status, say, source, workdir):
@@ -241,10 +292,13 @@ def _command(op, msg, kernel, status, say, source, workdir):
                 pass
         say({})
     elif op == "stop":
-        rounds = stop_all()
+        reaped: dict = {}
+        rounds = stop_all(reaped=reaped)
         if kernel is not None and status is None:
-            status = -signal.SIGKILL
+            status = reaped.get(kernel, -signal.SIGKILL)
         say({"rounds": rounds})
+    elif op == "death":
+        say({"exit": status, "stderr": _stderr_tail()})
     else:
         say({"error": f"unknown command {op!r}"})
     return kernel, status
@@ -391,6 +445,27 @@ class Parent:
             self.ask(op="signal", signal=int(signum))
         except ParentGone:
             pass
+
+    def death(self) -> str:
+        """How the last kernel ended, in words: its exit status and the end of what it wrote to
+        its standard error (for the instructor: why a kernel died before it answered)."""
+        try:
+            answer = self.ask(op="death")
+        except ParentGone as exc:
+            return f"unknown: {exc}"
+        code = answer.get("exit")
+        if type(code) is not int:
+            how = "still running"
+        elif code < 0:
+            try:
+                how = f"killed by {signal.Signals(-code).name}"
+            except ValueError:
+                how = f"killed by signal {-code}"
+        else:
+            how = f"exit status {code}"
+        tail = " | ".join(line.strip() for line in str(answer.get("stderr", "")).splitlines()
+                          if line.strip())[-STDERR_TAIL:]
+        return f"{how}; its standard error: {tail}" if tail else f"{how}; nothing on its standard error"
 
     def stop(self) -> None:
         """Kill every process of the last kernel; remove its sockets and connection file (the
