@@ -129,3 +129,74 @@ def test_a_reading_slowed_only_by_a_busy_machine_finishes_and_a_sleeping_one_doe
             os.kill(pid, signal.SIGKILL)
             os.waitpid(pid, 0)
         os.sched_setaffinity(0, saved)
+
+
+#: A cell with ``WORK`` seconds of its own CPU work, then the answer: on an idle machine well
+#: within the cell limit ``CELL`` (seconds).
+WORK, CELL = 1.5, 2
+_BUSY_CELL = f"import time\n_t = time.process_time()\nwhile time.process_time() - _t < {WORK}:\n    pass"
+
+
+def _graded_on_one_busy_cpu(tmp_path, cell: str):
+    """Notebook 02's import cell, ``cell``, then ``R_x``: graded (sandboxed, in a kernel forked by
+    a parent) with the grader, its kernels and three busy processes on one CPU; (the report, its
+    wall-clock seconds)."""
+    import nbformat
+
+    from orientlab.grading import kernel, parent
+
+    nb = nbformat.v4.new_notebook(cells=[nbformat.v4.new_code_cell(c) for c in (
+        "from orientlab.notebook import *", cell, "R_x = S.rot_x()")])
+    saved = os.sched_getaffinity(0)
+    os.sched_setaffinity(0, {min(saved)})
+    hogs = []
+    try:
+        for _ in range(3):
+            pid = os.fork()
+            if pid == 0:                                    # pragma: no cover - a hog
+                end = time.monotonic() + 120
+                while time.monotonic() < end:
+                    pass
+                os._exit(0)
+            hogs.append(pid)
+        with parent.Parent(2048, kernel.MAX_FILE_BYTES, 64) as p:
+            start = time.monotonic()
+            report = kernel.run_notebook(nb, tmp_path, kernel.notebook_exercises("02-principal-rotations"),
+                                         cell_timeout=CELL, timeout=300, memory_mb=2048, sandboxed=True,
+                                         notebook_name="02-principal-rotations", parent=p)
+            return report, time.monotonic() - start
+    finally:
+        for pid in hogs:
+            os.kill(pid, signal.SIGKILL)
+            os.waitpid(pid, 0)
+        os.sched_setaffinity(0, saved)
+
+
+_ONE_CPU = pytest.mark.skipif(
+    not os.path.exists("/proc/self/schedstat") or not hasattr(os, "sched_setaffinity")
+    or __import__("orientlab.grading.sandbox", fromlist=["bwrap"]).bwrap() is None,
+    reason="needs Linux's /proc/<pid>/schedstat, CPU affinity and bubblewrap")
+
+
+@_ONE_CPU
+def test_a_cell_slowed_only_by_a_busy_machine_keeps_the_answers_after_it(tmp_path):
+    """Three busy processes share one CPU with the kernel (no control group shares it out): the
+    cell's 1.5 s of its own work takes 3 to 6 s of wall-clock (half the CPU where each sandbox's
+    session is its own autogroup, a quarter where not), past its 2 s limit, and the answer after
+    it still counts (the time the kernel waited for the CPU is not its own)."""
+    report, seconds = _graded_on_one_busy_cpu(tmp_path, _BUSY_CELL)
+    assert not [r for r in report.reasons if "timeout" in r], report.reasons
+    assert "tree" in report.payload["principal.rot_x"], report.payload["principal.rot_x"]
+    assert seconds > CELL, "the machine was not busy: this test shows nothing"
+
+
+@_ONE_CPU
+def test_a_looping_cell_on_a_busy_machine_still_times_out(tmp_path):
+    from orientlab.checker.probes import MAX_WAIT_FACTOR
+
+    report, seconds = _graded_on_one_busy_cpu(tmp_path, "while True:\n    pass")
+    assert "cell timeout in cell 1" in report.reasons, report.reasons
+    assert report.payload["principal.rot_x"].get("missing"), report.payload["principal.rot_x"]
+    # stopped at most MAX_WAIT_FACTOR limits late, then the run again without it (a busy machine
+    # stretches the rest as much)
+    assert seconds < (1 + MAX_WAIT_FACTOR) * (CELL * (1 + MAX_WAIT_FACTOR) + 30)

@@ -12,6 +12,7 @@ else: no pickle, no eval, no sympify of the kernel's strings.
 
 from __future__ import annotations
 
+import asyncio
 import inspect
 import json
 import os
@@ -297,6 +298,52 @@ class _QuietClient(NotebookClient):
     _kept = 0
 
     _received = 0
+    #: The kernel's process as the grader sees it (resolved once it runs), for :meth:`_waited`.
+    kernel_host_pid = None
+    #: Monotonic time past which no cell runs on (the notebook's deadline).
+    notebook_deadline = None
+
+    def _waited(self) -> float:
+        """Seconds the kernel's process has waited for a CPU so far (0 where not known)."""
+        if self.kernel_host_pid is None:
+            try:
+                self.kernel_host_pid = _kernel_host_pid(self.km) or 0
+            except Exception:  # noqa: BLE001 - not known: the limit is wall-clock, as nbclient's
+                self.kernel_host_pid = 0
+        return _probes.run_delay(self.kernel_host_pid) if self.kernel_host_pid else 0.0
+
+    async def _async_poll_for_reply(self, msg_id, cell, timeout, task_poll_output_msg,
+                                    task_poll_kernel_alive):
+        """nbclient's wait for a cell's reply, with the cell's time limit counted in the kernel's
+        own time: the time its process waited, runnable, for a CPU (a machine busy with other
+        kernels, where no control group shares it out) is added to the limit, at most
+        ``MAX_WAIT_FACTOR`` times the limit.  A cell that loops still stops, at most that much
+        later; on an idle machine nothing changes."""
+        if timeout is None:
+            return await super()._async_poll_for_reply(msg_id, cell, timeout, task_poll_output_msg,
+                                                       task_poll_kernel_alive)
+        start, before = time.monotonic(), self._waited()
+        most = _probes.MAX_WAIT_FACTOR * timeout
+        while True:
+            deadline = start + timeout + min(most, max(0.0, self._waited() - before))
+            if self.notebook_deadline is not None:
+                deadline = min(deadline, max(self.notebook_deadline, start + timeout))
+            left = deadline - time.monotonic()
+            if left <= 0:
+                task_poll_kernel_alive.cancel()
+                await self._async_check_alive()
+                raise CellTimeoutError.error_from_timeout_and_cell("Cell execution timed out", timeout, cell)
+            try:
+                msg = await self.kc.shell_channel.get_msg(timeout=min(left, 0.5))
+            except Empty:
+                continue
+            if msg["parent_header"].get("msg_id") == msg_id:
+                try:
+                    await asyncio.wait_for(task_poll_output_msg, self.iopub_timeout)
+                except (asyncio.TimeoutError, Empty):
+                    pass
+                task_poll_kernel_alive.cancel()
+                return msg
 
     def _count(self, msg) -> None:
         """Add a message's size to what this kernel sent; OutputBudgetExceeded past the budget."""
@@ -430,6 +477,54 @@ class _Session:
     start_failed: bool = False                # the kernel died before it answered (no cell ran)
 
 
+def _process_table() -> dict[int, int]:
+    """pid -> parent pid of every process the grader can see."""
+    table = {}
+    for entry in os.listdir("/proc"):
+        if entry.isdigit():
+            try:
+                with open(f"/proc/{entry}/stat", "rb") as f:
+                    table[int(entry)] = int(f.read().rsplit(b")", 1)[1].split()[1])
+            except (OSError, ValueError, IndexError):
+                continue
+    return table
+
+
+def _kernel_host_pid(km) -> int | None:
+    """The pid (in the grader's pid namespace) of the process a session's kernel runs in: the
+    launched process itself, or inside its sandbox the boot's process (a sandbox of its own) or
+    the parent's fork (``NSpid`` of the sandbox's pid); None if it cannot be found."""
+    provisioner = getattr(km, "provisioner", None)
+    process = getattr(provisioner, "process", None)
+    if process is None:
+        return None
+    forked = isinstance(process, _ForkedProcess)
+    root = process.parent.proc.pid if forked else process.pid
+    if not forked and km.sandbox_spec is None:
+        return root
+    table = _process_table()
+    found, todo = [], [root]
+    while todo:
+        above = todo.pop()
+        kids = [p for p, pp in table.items() if pp == above]
+        found += kids
+        todo += kids
+    for pid in found:
+        try:
+            if forked:
+                with open(f"/proc/{pid}/status") as f:
+                    nspid = next((line.split()[1:] for line in f if line.startswith("NSpid:")), [])
+                if nspid and nspid[-1] == str(process.pid):
+                    return pid
+            else:
+                with open(f"/proc/{pid}/cmdline", "rb") as f:
+                    if b"orientlab.grading.boot" in f.read():
+                        return pid
+        except OSError:
+            continue
+    return None
+
+
 #: Longest ipc socket path (a Unix socket's path has at most 107 bytes on Linux).
 MAX_SOCKET_PATH = 100
 
@@ -552,6 +647,7 @@ def _run_session(client, nb, cells, pending, out, launch, cell_timeout, deadline
                     out.failed_cell, out.reason = index, "notebook timeout"
                     return out
                 client.timeout = max(1, int(min(cell_timeout, remaining)))
+                client.notebook_deadline = deadline
                 try:
                     client.execute_cell(nb.cells[index], index)
                 except CellTimeoutError:
