@@ -145,14 +145,15 @@ def build(out=DEFAULT_OUT, secret=DEFAULTS["secret"], notebooks=None,
     config = {"notebooks": notebooks, "cell_timeout": float(cell_timeout), "timeout": float(timeout),
               "memory": int(memory), "deadline": float(deadline)}
     buf = io.BytesIO()
+    wheel_name, wheel_bytes = wheel()
     with zipfile.ZipFile(buf, "w", zipfile.ZIP_DEFLATED) as z:
-        setup = SETUP_SH.format(wheel=wheel()[0])
+        setup = SETUP_SH.format(wheel=wheel_name)
         for name, text in (("setup.sh", setup), ("run_autograder", RUN_AUTOGRADER)):
             info = zipfile.ZipInfo(name, date_time=time.localtime()[:6])
             info.external_attr = 0o100755 << 16
             info.compress_type = zipfile.ZIP_DEFLATED
             z.writestr(info, text)
-        z.writestr(*wheel())
+        z.writestr(wheel_name, wheel_bytes)
         z.write(LOCK, "requirements.txt")
         z.writestr(CONFIG, json.dumps(config, indent=1))
         info = zipfile.ZipInfo("course.secret", date_time=time.localtime()[:6])
