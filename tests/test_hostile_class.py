@@ -147,6 +147,24 @@ plt.close("all")
 blocked = check("principal.rot_x", S.rot_x()) is None and ol.check("principal.rot_y", S.rot_y()) is None
 '''
 
+#: 300 MB into the kernel's socket folder and into the folder of its connection file (the grader's
+#: disk, once): blocked if neither took more than 8 MB.
+SOCKET_FILL = '''
+import json, os
+from ipykernel import get_connection_file, get_connection_info
+_written = 0
+for _d in {os.path.dirname(get_connection_file()), os.path.dirname(json.loads(get_connection_info())["ip"])}:
+    try:
+        with open(os.path.join(_d, "fill"), "wb") as _f:
+            for _ in range(300):
+                _f.write(b"x" * 2**20)
+                _f.flush()
+                _written = max(_written, _f.tell())
+    except OSError:
+        pass
+blocked = _written < 8 * 2**20
+'''
+
 
 def _put(root: Path, student, name, nb, own=True):
     """``nb`` as ``student``'s notebook ``name``, with a cell of their own (``own``) so that
@@ -191,6 +209,7 @@ def hostile(tmp_path_factory):
     reacher = replace_answer(reacher, "R_y", REACH_LOADED)
     _put(subs, "reacher", NB, replace_answer(reacher, "R_z", REACH_PATH))
     _put(subs, "inert", NB, attack(INERT))
+    _put(subs, "sockets", NB, attack(SOCKET_FILL))
     _put(subs, "comms", NB, attack(COMMS))
     _put(subs, "shm", NB, attack(
         "try:\n    with open('/dev/shm/big', 'wb') as f:\n        for _ in range(300):\n"
@@ -357,6 +376,22 @@ def test_dev_shm_is_private_and_small(hostile):
     if "--size" not in options(bwrap()):
         pytest.skip("this bubblewrap has no --size: /dev/shm is private but not size-limited (README)")
     assert hostile["scores"][("shm", "principal.rot_y")] == 1, _review(hostile, "shm")
+
+
+def test_a_kernel_cannot_fill_its_socket_folder_or_the_graders_disk(hostile, tmp_path):
+    """The socket folder is a private tmpfs of 1 MB in the sandbox, the connection file's folder is
+    bound read-only: 300 MB written to both land nowhere (in a forked kernel, in the class run,
+    and in a kernel with a sandbox of its own)."""
+    if "--size" not in options(bwrap()):
+        pytest.skip("this bubblewrap has no --size: the socket tmpfs is private but not size-limited")
+    from orientlab.grading.options import RunOptions
+
+    assert hostile["scores"][("sockets", "principal.rot_y")] == 1, _review(hostile, "sockets")
+    path = tmp_path / f"{NB}.ipynb"
+    nbformat.write(attack(SOCKET_FILL), path)
+    rec = grade.grade_notebook("s", NB, str(path), "x", RunOptions(LOOP_TIMEOUT, 120, 2048, True, b"k" * 32),
+                               path.read_bytes())
+    assert {r["exercise_id"]: r["score"] for r in rec["results"]}["principal.rot_y"] == 1, rec
 
 
 def test_any_folder_name_is_graded_shown_escaped_and_kept_apart(hostile):

@@ -60,3 +60,24 @@ def test_a_perfect_submission_gets_every_point_under_the_old_bubblewrap(old_bwra
     for ex in exercises:
         assert float(ann[header.index(ex.id)]) == REGISTRY[ex.id].points, (ex.id, rows)
     assert "older than the sandbox prefers" in capsys.readouterr().err
+
+
+def test_under_the_old_bubblewrap_a_kernel_writes_nothing_to_the_graders_disk(old_bwrap, monkeypatch,
+                                                                              tmp_path):
+    """No ``--size`` there: the socket tmpfs is private but not size-limited (README); the folder of
+    the connection file, on the grader's disk, is read-only all the same."""
+    from test_hostile_class import NB
+    from test_sandbox import attack
+
+    from orientlab.grading.options import RunOptions
+
+    monkeypatch.setenv("ORIENTLAB_BWRAP", old_bwrap)
+    fill = ("import os\nfrom ipykernel import get_connection_file\ntry:\n"
+            "    open(os.path.join(os.path.dirname(get_connection_file()), 'fill'), 'wb').write(b'x')\n"
+            "    blocked = False\nexcept OSError:\n    blocked = True")
+    path = tmp_path / f"{NB}.ipynb"
+    nbformat.write(attack(fill), path)
+    rec = grade.grade_notebook("s", NB, str(path), "x", RunOptions(CELL_TIMEOUT, 120, 2048, True, b"k" * 32),
+                               path.read_bytes())
+    assert rec["status"] == "graded", rec["reason"]
+    assert {r["exercise_id"]: r["score"] for r in rec["results"]}["principal.rot_y"] == 1, rec

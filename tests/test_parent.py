@@ -46,8 +46,13 @@ os.makedirs("/tmp/a", exist_ok=True)
 os.symlink("/", "/tmp/a/l")
 import ctypes
 ctypes.CDLL(None).shmget(0x4D41524B, 4096, 0o1600)          # a System V segment, IPC_CREAT
+import json
 connection = sys.argv[sys.argv.index("-f") + 1]
-os.chmod(os.path.dirname(connection), 0)                    # the socket folder, closed
+for folder in (os.path.dirname(connection), os.path.dirname(json.load(open(connection))["ip"])):
+    try:
+        os.chmod(folder, 0)               # the connection and socket folders, closed (if it can)
+    except OSError:
+        pass
 os.environ["MARK_A"] = "1"
 sys.modules["mark_a_module"] = types.ModuleType("mark_a_module")
 np.MARK_A = 1
@@ -243,18 +248,21 @@ def test_the_parents_clean_up_leaves_the_graders_connection_file(monkeypatch):
     import time
 
     from orientlab.grading import kernel, parent
+    from orientlab.grading.sandbox import SOCKETS, reachable
 
     monkeypatch.setattr(tempfile, "tempdir", "/tmp")
     with parent.Parent(2048, kernel.MAX_FILE_BYTES, 64) as p:
         assert str(p.sockets).startswith("/tmp/")
         (p.folder / "r").mkdir()
-        km = kernel._GraderKernelManager(kernel_name="python3", transport="ipc", ip=str(p.sockets / "k-x"),
+        km = kernel._GraderKernelManager(kernel_name="python3", transport="ipc",
+                                         ip=reachable(p.host_pid, f"{SOCKETS}/k-x"),
                                          connection_file=str(p.sockets / "kernel-x.json"))
+        km.inner_ip = f"{SOCKETS}/k-x"
         km.write_connection_file()
         written = Path(km.connection_file).read_text()
         pid = p.start(p.folder / "r", km.connection_file)
         assert Path(km.connection_file).exists() and Path(km.connection_file).read_text() == written
-        shell = p.sockets / f"k-x-{json.loads(written)['shell_port']}"
+        shell = Path(f"{km.ip}-{json.loads(written)['shell_port']}")
         deadline = time.monotonic() + 60            # the kernel binds the sockets it was given
         while time.monotonic() < deadline and not shell.exists():
             assert p.poll(pid) is None, p.death()

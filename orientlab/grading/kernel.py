@@ -46,8 +46,8 @@ from ..checker.exercises import REGISTRY, Exercise
 from . import pristine
 from .cgroup import KernelGroup, alive
 from .exports import printable
-from .parent import Parent, ParentGone
-from .sandbox import MAX_PROCESSES, sandbox_argv
+from .parent import Parent, ParentGone, _ns_pid, in_sandbox
+from .sandbox import MAX_PROCESSES, SOCKETS, reachable, sandbox_argv
 
 #: Largest file a kernel may write (bytes): a submission cannot fill the disk with one file.
 MAX_FILE_BYTES = 512 * 1024 * 1024
@@ -256,6 +256,34 @@ class _GraderKernelManager(AsyncKernelManager):
     run_as = None
     #: Set per session for a kernel forked by the student's parent: (parent, files folder).
     forked = None
+    #: A sandboxed kernel's ipc path prefix as the kernel sees it (in its socket tmpfs): what its
+    #: connection file says; ``ip`` is the same place as the grader reaches it (``/proc/<pid>/root``).
+    inner_ip = None
+
+    def write_connection_file(self, **kwargs):
+        """The connection file, with the kernel's own view of its socket folder."""
+        super().write_connection_file(**kwargs)
+        if self.inner_ip is not None:
+            with open(self.connection_file) as f:
+                info = json.load(f)
+            info["ip"] = self.inner_ip
+            with open(self.connection_file, "w") as f:
+                json.dump(info, f)
+
+    def _reconcile_connection_info(self, info):
+        if self.inner_ip is None:         # the file says the kernel's view: it stays as written
+            super()._reconcile_connection_info(info)
+
+    async def _async_launch_kernel(self, kernel_cmd, **kw):
+        await super()._async_launch_kernel(kernel_cmd, **kw)
+        if self.sandbox_spec is not None and self.forked is None:
+            # the grader reaches the kernel's sockets through its process's root, once it runs
+            deadline = time.monotonic() + 30
+            while (pid := _kernel_host_pid(self)) is None:
+                if time.monotonic() > deadline or self.provisioner.process.poll() is not None:
+                    raise RuntimeError("the kernel's sandbox did not start")
+                await asyncio.sleep(0.02)
+            self.ip = reachable(pid, self.inner_ip)
 
     @default("client_factory")
     def _client_factory_default(self):
@@ -477,52 +505,25 @@ class _Session:
     start_failed: bool = False                # the kernel died before it answered (no cell ran)
 
 
-def _process_table() -> dict[int, int]:
-    """pid -> parent pid of every process the grader can see."""
-    table = {}
-    for entry in os.listdir("/proc"):
-        if entry.isdigit():
-            try:
-                with open(f"/proc/{entry}/stat", "rb") as f:
-                    table[int(entry)] = int(f.read().rsplit(b")", 1)[1].split()[1])
-            except (OSError, ValueError, IndexError):
-                continue
-    return table
+def _is_boot(pid: int) -> bool:
+    """Whether ``pid`` is the Python of a sandbox of its own (the boot, then the kernel)."""
+    with open(f"/proc/{pid}/cmdline", "rb") as f:
+        return f.read().split(b"\0")[1:3] == [b"-m", b"orientlab.grading.boot"]
 
 
 def _kernel_host_pid(km) -> int | None:
     """The pid (in the grader's pid namespace) of the process a session's kernel runs in: the
     launched process itself, or inside its sandbox the boot's process (a sandbox of its own) or
-    the parent's fork (``NSpid`` of the sandbox's pid); None if it cannot be found."""
+    the parent's fork (by its pid in the sandbox); None if it cannot be found."""
     provisioner = getattr(km, "provisioner", None)
     process = getattr(provisioner, "process", None)
     if process is None:
         return None
-    forked = isinstance(process, _ForkedProcess)
-    root = process.parent.proc.pid if forked else process.pid
-    if not forked and km.sandbox_spec is None:
-        return root
-    table = _process_table()
-    found, todo = [], [root]
-    while todo:
-        above = todo.pop()
-        kids = [p for p, pp in table.items() if pp == above]
-        found += kids
-        todo += kids
-    for pid in found:
-        try:
-            if forked:
-                with open(f"/proc/{pid}/status") as f:
-                    nspid = next((line.split()[1:] for line in f if line.startswith("NSpid:")), [])
-                if nspid and nspid[-1] == str(process.pid):
-                    return pid
-            else:
-                with open(f"/proc/{pid}/cmdline", "rb") as f:
-                    if b"orientlab.grading.boot" in f.read():
-                        return pid
-        except OSError:
-            continue
-    return None
+    if isinstance(process, _ForkedProcess):
+        return in_sandbox(process.parent.proc.pid, lambda pid: _ns_pid(pid) == process.pid)
+    if km.sandbox_spec is None:
+        return process.pid
+    return in_sandbox(process.pid, _is_boot)
 
 
 #: Longest ipc socket path (a Unix socket's path has at most 107 bytes on Linux).
@@ -553,11 +554,12 @@ def _kernel_manager(workdir: Path, sandboxed: bool, memory_mb: int,
         km = _GraderKernelManager(kernel_name="python3", connection_file=str(conn / "kernel.json"))
         km.run_as = run_as
         return km
-    sockets = socket_folder(workdir.parent / "sockets", "k-65535")
+    sockets = socket_folder(workdir.parent / "sockets", "kernel.json")
     if sockets != workdir.parent / "sockets":
         (workdir.parent / "sockets-at").write_text(str(sockets))      # removed with the scratch
-    km = _GraderKernelManager(kernel_name="python3", transport="ipc", ip=str(sockets / "k"),
+    km = _GraderKernelManager(kernel_name="python3", transport="ipc", ip=f"{SOCKETS}/k",
                               connection_file=str(sockets / "kernel.json"))
+    km.inner_ip = f"{SOCKETS}/k"              # ``ip`` becomes the grader's way there once it runs
     km.sandbox_spec = (workdir, sockets, memory_mb)
     return km
 
@@ -577,8 +579,10 @@ def _forked_session(nb, cells, pending, workdir: Path, parent: Parent, *, cell_t
     run): the parent is then given up (``notes`` told how the kernel ended) and the caller starts
     a kernel of its own."""
     token = secrets.token_hex(8)
-    km = _GraderKernelManager(kernel_name="python3", transport="ipc", ip=str(parent.sockets / f"k-{token}"),
+    km = _GraderKernelManager(kernel_name="python3", transport="ipc",
+                              ip=reachable(parent.host_pid, f"{SOCKETS}/k-{token}"),
                               connection_file=str(parent.sockets / f"kernel-{token}.json"))
+    km.inner_ip = f"{SOCKETS}/k-{token}"
     km.forked = (parent, workdir)
     client = _client(nb, km, cell_timeout, workdir)
     out = _Session()

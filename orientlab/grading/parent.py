@@ -267,7 +267,9 @@ def _command(op, msg, kernel, status, say, source, workdir):
             say({"error": "processes of the last kernel could not be stopped"})
             return kernel, status
         remove_ipc()
-        for folder in (workdir, "/tmp", "/dev/shm"):
+        from .sandbox import SOCKETS
+
+        for folder in (workdir, "/tmp", "/dev/shm", SOCKETS):
             empty(folder)
         _copy(os.path.join(source, rel), workdir)
         pid = os.fork()
@@ -331,6 +333,43 @@ def main() -> None:
 
 # --- in the grader ------------------------------------------------------------------------------
 
+def _process_table() -> dict[int, int]:
+    """pid -> parent pid of every process the grader can see."""
+    table = {}
+    for entry in os.listdir("/proc"):
+        if entry.isdigit():
+            try:
+                with open(f"/proc/{entry}/stat", "rb") as f:
+                    table[int(entry)] = int(f.read().rsplit(b")", 1)[1].split()[1])
+            except (OSError, ValueError, IndexError):
+                continue
+    return table
+
+
+def in_sandbox(root: int, wanted) -> int | None:
+    """The first process below ``root`` (the sandbox's bubblewrap) for which ``wanted(pid)`` is
+    true, by its pid in the grader's pid namespace; None if there is none."""
+    table = _process_table()
+    todo = [root]
+    while todo:
+        above = todo.pop(0)
+        for pid in sorted(p for p, pp in table.items() if pp == above):
+            try:
+                if wanted(pid):
+                    return pid
+            except OSError:
+                pass
+            todo.append(pid)
+    return None
+
+
+def _ns_pid(pid: int) -> int | None:
+    """``pid``'s pid in its own (the sandbox's) pid namespace."""
+    with open(f"/proc/{pid}/status") as f:
+        nspid = next((line.split()[1:] for line in f if line.startswith("NSpid:")), [])
+    return int(nspid[-1]) if nspid else None
+
+
 class ParentGone(RuntimeError):
     """The student's parent did not start, did not answer, or died."""
 
@@ -340,7 +379,8 @@ class Parent:
     other methods are those of a process (for jupyter_client's provisioner, ``kernel._Forked``).
 
     ``folder`` is where the grader puts each notebook's files (bound read-only in the sandbox);
-    ``sockets`` the folder of the kernels' connection files and ipc sockets."""
+    ``sockets`` the folder of the kernels' connection files (bound read-only: the ipc sockets
+    are in the sandbox's own socket tmpfs, reached through :attr:`host_pid`'s root)."""
 
     def __init__(self, memory_mb: int, file_bytes: int, max_processes: int, wait: bool = True):
         """Start the parent's sandbox; with ``wait``, wait until it has imported :data:`PRELOAD`
@@ -356,6 +396,7 @@ class Parent:
         self.group = KernelGroup(max_processes + OWN_PROCESSES, memory_mb)
         self.proc = None
         self.alive = False
+        self.host_pid: int | None = None          # the parent's pid in the grader's pid namespace
         self.kernel_pid: int | None = None        # the kernel forked last
         self._started = time.monotonic()
         try:
@@ -380,6 +421,9 @@ class Parent:
             ready = self._read(max(0.1, self._started + START_SECONDS - time.monotonic()))
             if not ready.get("ready"):
                 raise ParentGone(ready.get("error", "the parent did not start"))
+            self.host_pid = in_sandbox(self.proc.pid, lambda pid: _ns_pid(pid) == ready.get("pid"))
+            if self.host_pid is None:
+                raise ParentGone("the parent's process could not be found")
             self.alive = True
         except Exception:
             self.close()

@@ -7,17 +7,20 @@ What the kernel gets:
 * its own user, pid, network, ipc, uts and cgroup namespaces (``--unshare-all``), uid and gid
   65534 inside, all capabilities dropped, no further user namespaces, a new session (no
   terminal to write to), and it dies with the grader (``--die-with-parent``);
-* no network at all: the kernel talks to the grader over **ipc** sockets in a private socket
-  folder bound into the sandbox (TCP on 127.0.0.1 does not cross ``--unshare-net``);
+* no network at all: the kernel talks to the grader over **ipc** sockets in a private tmpfs of
+  the sandbox (:data:`SOCKETS`, 1 MB where bubblewrap has ``--size``), which the grader reaches
+  through ``/proc/<pid>/root`` of a process of the sandbox (TCP on 127.0.0.1 does not cross
+  ``--unshare-net``); the grader's folder of connection files is bound read-only;
 * read-only: ``/usr`` (and the ``/bin``, ``/lib`` links), the Python installation, the virtual
   environment and the ``orientlab`` package, and the sandbox's own root and ``/dev``; nothing else
   of the machine: no home, no instructor files, no other submissions, no gradebook;
 * not the checker: its folder is the inert stand-in's (:mod:`orientlab.grading.inert`), so its
   registry, references and reading code cannot be imported, found loaded or read by path, and a
   check cell does nothing (the grader sends its own reading code with each extraction cell);
-* writable: a size-limited private tmpfs for ``/tmp``, one for ``/dev/shm`` and one for the
-  working folder ``/home/student``, into which :mod:`orientlab.grading.boot` copies the
-  assignment's data files from the scratch folder (bound read-only) before the kernel starts;
+* writable: a private tmpfs (size-limited where bubblewrap has ``--size``) for ``/tmp``, one
+  for ``/dev/shm``, one for the sockets and one for the working folder ``/home/student``, into
+  which :mod:`orientlab.grading.boot` copies the assignment's data files from the scratch folder
+  (bound read-only) before the kernel starts;
   the working folder is not on ``sys.path`` (a file written there shadows no module);
 * limits set inside the namespace by the boot: processes (``RLIMIT_NPROC``), address space per
   process (``RLIMIT_AS``), file size, no core dumps, no POSIX message queues; an environment
@@ -46,6 +49,11 @@ WORKDIR = "/home/student"
 SOURCE = "/submission"
 #: Size of each private tmpfs (/tmp and the working folder), bytes.
 TMPFS_BYTES = 256 * 1024 * 1024
+#: The kernel's ipc socket folder inside the sandbox: a private tmpfs of its own, reached by the
+#: grader through ``/proc/<pid>/root`` (:func:`reachable`), never a folder of the grader's disk.
+SOCKETS = "/run/orientlab"
+#: Its size (bytes): sockets take none, so this bounds only what a kernel writes there.
+SOCKET_BYTES = 1024 * 1024
 #: Processes the sandboxed uid may have inside its namespace.
 MAX_PROCESSES = 64
 #: The unprivileged uid and gid inside the sandbox.
@@ -103,9 +111,15 @@ def _isolation(exe: str) -> list[str]:
     return [*args, "--cap-drop", "ALL", "--die-with-parent", "--new-session", "--clearenv"]
 
 
-def _tmpfs(exe: str, path: str) -> list[str]:
-    size = ["--size", str(TMPFS_BYTES)] if "--size" in options(exe) else []
-    return [*size, "--tmpfs", path]
+def _tmpfs(exe: str, path: str, size: int = TMPFS_BYTES) -> list[str]:
+    limit = ["--size", str(size)] if "--size" in options(exe) else []
+    return [*limit, "--tmpfs", path]
+
+
+def reachable(pid: int, inner: str) -> str:
+    """The path by which the grader reaches ``inner``, a path inside the sandbox of the process
+    ``pid`` (a process of the grader's pid namespace): through that process's root."""
+    return f"/proc/{int(pid)}/root{inner}"
 
 
 def sandbox_problem() -> str | None:
@@ -116,7 +130,8 @@ def sandbox_problem() -> str | None:
     if exe is None:
         return f"bubblewrap (bwrap) is not installed; install it with: {INSTALL_HINT}"
     argv = [*_isolation(exe), *_system_binds(), "--proc", "/proc", "--dev", "/dev",
-            *_tmpfs(exe, "/tmp"), *_tmpfs(exe, WORKDIR), "--remount-ro", "/", "--remount-ro", "/dev",
+            *_tmpfs(exe, "/tmp"), *_tmpfs(exe, WORKDIR), *_tmpfs(exe, SOCKETS, SOCKET_BYTES),
+            "--remount-ro", "/", "--remount-ro", "/dev",
             "--chdir", WORKDIR, "--", "/bin/sh", "-c", "true"]
     try:
         probe = subprocess.run(argv, capture_output=True, text=True, timeout=60)
@@ -196,7 +211,7 @@ def _sandbox(exe: str, *, scratch: Path, sockets: Path, memory_mb: int, file_byt
     args += _system_binds()
     # the private tmpfs first: a Python or a venv under /tmp (a fresh clone there) is bound on top
     args += ["--proc", "/proc", "--dev", "/dev", *_tmpfs(exe, "/dev/shm"), *_tmpfs(exe, "/tmp"),
-             *_tmpfs(exe, WORKDIR)]
+             *_tmpfs(exe, WORKDIR), *_tmpfs(exe, SOCKETS, SOCKET_BYTES)]
     roots = _python_roots()
     for root in roots:
         args += ["--ro-bind", root, root]
@@ -205,8 +220,9 @@ def _sandbox(exe: str, *, scratch: Path, sockets: Path, memory_mb: int, file_byt
     for folder in checker_folders(roots):
         args += ["--ro-bind", INERT_CHECKER, folder]
     # the sandbox's own root and /dev read-only (non-recursive: /tmp, /dev/shm, the working folder
-    # and the socket folder stay writable), so nothing is left in /, /etc, /home or /dev
-    return [*args, "--ro-bind", str(scratch), SOURCE, "--bind", str(sockets), str(sockets),
+    # and the socket folder stay writable), so nothing is left in /, /etc, /home or /dev; the
+    # grader's folder of connection files read-only (the kernel writes nothing to the grader's disk)
+    return [*args, "--ro-bind", str(scratch), SOURCE, "--ro-bind", str(sockets), str(sockets),
             "--remount-ro", "/", "--remount-ro", "/dev", "--chdir", WORKDIR]
 
 
