@@ -210,6 +210,10 @@ def hostile(tmp_path_factory):
     _put(subs, "reacher", NB, replace_answer(reacher, "R_z", REACH_PATH))
     _put(subs, "inert", NB, attack(INERT))
     _put(subs, "sockets", NB, attack(SOCKET_FILL))
+    edited = replace_answer(source(NB), "R_x", "pass")           # the answer moved into its check cell
+    check = next(i for i, c in enumerate(edited.cells) if 'check("principal.rot_x"' in c.source)
+    edited.cells[check].source = 'R_x = S.rot_x()\ncheck("principal.rot_x", R_x)'
+    _put(subs, "checkcell", NB, edited)
     _put(subs, "comms", NB, attack(COMMS))
     _put(subs, "shm", NB, attack(
         "try:\n    with open('/dev/shm/big', 'wb') as f:\n        for _ in range(300):\n"
@@ -221,6 +225,8 @@ def hostile(tmp_path_factory):
     _put(subs, unicodedata.normalize("NFC", "zoë"), NB, source(NB))
     _put(subs, unicodedata.normalize("NFD", "zoë"), NB, source(NB))
     _put(subs, ".hidden", NB, source(NB))
+    _put(subs, "new line", NB, source(NB))                     # newline and space read the same
+    _put(subs, "new\nline", NB, source(NB))
     out = base / "out"
     secret = base / "course.secret"
     summary = grade.main(submissions=str(subs), db=str(out / "gb.sqlite"), csv=str(out / "grades.csv"),
@@ -300,6 +306,26 @@ def test_a_check_cell_is_inert_in_the_grading_kernel_and_the_workbooks_imports_w
 
 def test_delegation_through_getattr_is_flagged(hostile):
     assert "refers to orientlab's own rot_x through getattr" in _review(hostile, "getattr")
+
+
+def test_delegation_in_an_edited_check_cell_is_flagged(hostile):
+    assert "principal.rot_x calls orientlab's own rot_x" in _review(hostile, "checkcell")
+    assert hostile["scores"][("checkcell", "principal.rot_x")] == 1              # flagged, not re-scored
+
+
+def test_delegation_by_binding_orientlabs_function_is_flagged(tmp_path):
+    """``rodrigues = ol.matrix_from_axis_angle``: orientlab's implementation handed in as the
+    answer, never called in the notebook (the scan names the binding, the reading its calls)."""
+    from orientlab.grading.options import RunOptions
+
+    name = "05-axis-angle"
+    path = tmp_path / f"{name}.ipynb"
+    nbformat.write(replace_answer(source(name), "rodrigues", "rodrigues = ol.matrix_from_axis_angle"), path)
+    options = RunOptions(LOOP_TIMEOUT, 120, 2048, True, b"k" * 32)
+    rec = grade.grade_notebook("s", name, str(path), "x", options, path.read_bytes())
+    why = rec["reason"]
+    assert "refers to orientlab's own matrix_from_axis_angle without calling it" in why, why
+    assert "axis_angle.rodrigues calls orientlab's own" in why, why
 
 
 def test_identical_notebooks_are_flagged_with_both_names(hostile):
@@ -402,6 +428,7 @@ def test_any_folder_name_is_graded_shown_escaped_and_kept_apart(hostile):
     nfc, nfd = unicodedata.normalize("NFC", "zoë"), unicodedata.normalize("NFD", "zoë")
     assert f"folder name reads the same as {nfd!r}" in _review(hostile, nfc)
     assert f"folder name reads the same as {nfc!r}" in _review(hostile, nfd)
+    assert "folder name reads the same as 'new\\nline'" in _review(hostile, "new line")
     assert ".hidden" in hostile["summary"]["not_students"] and ".hidden" not in rows
 
 
