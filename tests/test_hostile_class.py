@@ -237,8 +237,9 @@ def hostile(tmp_path_factory):
     scores = {(s, e): sc for s, e, sc in conn.execute(
         "SELECT s.student, r.exercise, r.score FROM results r JOIN submissions s ON r.submission_id = s.id")}
     reasons = {(s, n): r for s, n, r in conn.execute("SELECT student, notebook, reason FROM submissions")}
-    rows = {r["student"]: r for r in csv.DictReader((out / "grades.csv").open())}
-    yield {"subs": subs, "out": out, "scores": scores, "reasons": reasons, "rows": rows,
+    listed = list(csv.DictReader((out / "grades.csv").open()))
+    rows = {r["student"]: r for r in listed}
+    yield {"subs": subs, "out": out, "scores": scores, "reasons": reasons, "rows": rows, "listed": listed,
            "summary": summary, "conn": conn, "secret": secret, "marker": marker}
     conn.close()
 
@@ -424,7 +425,7 @@ def test_any_folder_name_is_graded_shown_escaped_and_kept_apart(hostile):
     rows = hostile["rows"]
     assert rows["caf\\xe9"]["principal.rot_x"] == "1"
     feedback = sorted(p.name for p in (hostile["out"] / "feedback").iterdir())
-    assert len(feedback) == len(set(feedback)) == len(rows)
+    assert len(feedback) == len(set(feedback)) == len(hostile["listed"])     # a row and a file each
     nfc, nfd = unicodedata.normalize("NFC", "zoë"), unicodedata.normalize("NFD", "zoë")
     assert f"folder name reads the same as {nfd!r}" in _review(hostile, nfc)
     assert f"folder name reads the same as {nfc!r}" in _review(hostile, nfd)
