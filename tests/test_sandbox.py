@@ -226,3 +226,14 @@ def test_the_inert_checker_has_every_name_the_workbook_imports_from_the_checker(
     for module, name in sorted(wanted):
         inert = importlib.import_module(module.replace("orientlab.checker", "orientlab.grading.inert"))
         assert hasattr(inert, name) or importlib.util.find_spec(f"{inert.__name__}.{name}"), (module, name)
+
+
+def test_the_probe_says_so_where_the_grader_cannot_reach_a_sandboxs_socket_folder(monkeypatch):
+    """The grader reaches a kernel's sockets through ``/proc/<pid>/root``: where that is refused
+    (a security module, a /proc mounted with hidepid), every sandboxed kernel would be out of
+    reach, so the probe says why instead of passing."""
+    from orientlab.grading import sandbox
+
+    assert sandbox.sandbox_problem() is None
+    monkeypatch.setattr(sandbox, "reachable", lambda pid, inner: f"/nonexistent/{pid}{inner}")
+    assert "cannot reach a sandbox's socket folder" in (sandbox.sandbox_problem() or "")

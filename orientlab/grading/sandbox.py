@@ -124,20 +124,45 @@ def reachable(pid: int, inner: str) -> str:
 
 def sandbox_problem() -> str | None:
     """Why bubblewrap cannot make a sandbox on this machine (not installed, namespaces refused,
-    an option it does not take), or None when it can: one trial run of a sandbox with every
-    option a kernel's sandbox gets."""
+    an option it does not take, its socket folder out of the grader's reach), or None when it
+    can: one trial run of a sandbox with every option a kernel's sandbox gets, whose socket folder
+    the grader must reach as it reaches a kernel's (:func:`reachable`)."""
+    import time
+
+    from .parent import in_sandbox
+
     exe = bwrap()
     if exe is None:
         return f"bubblewrap (bwrap) is not installed; install it with: {INSTALL_HINT}"
     argv = [*_isolation(exe), *_system_binds(), "--proc", "/proc", "--dev", "/dev",
             *_tmpfs(exe, "/tmp"), *_tmpfs(exe, WORKDIR), *_tmpfs(exe, SOCKETS, SOCKET_BYTES),
             "--remount-ro", "/", "--remount-ro", "/dev",
-            "--chdir", WORKDIR, "--", "/bin/sh", "-c", "true"]
+            "--chdir", WORKDIR, "--", "/bin/sh", "-c", "read line"]
     try:
-        probe = subprocess.run(argv, capture_output=True, text=True, timeout=60)
-    except (OSError, subprocess.SubprocessError) as exc:
+        probe = subprocess.Popen(argv, stdin=subprocess.PIPE, stdout=subprocess.DEVNULL,
+                                 stderr=subprocess.PIPE, text=True)
+    except OSError as exc:
         return f"{exe} could not be run ({exc})"
-    return None if probe.returncode == 0 else (probe.stderr.strip() or f"exit {probe.returncode}")
+    reached = None
+    try:
+        deadline = time.monotonic() + 60
+        while reached is None and probe.poll() is None and time.monotonic() < deadline:
+            shell = in_sandbox(probe.pid, lambda pid: os.path.basename(os.readlink(f"/proc/{pid}/exe"))
+                               in ("sh", "dash", "bash"))
+            if shell is not None:
+                reached = os.path.isdir(reachable(shell, SOCKETS))
+            else:
+                time.sleep(0.02)
+        _, err = probe.communicate(input="\n", timeout=60)
+    except (OSError, subprocess.SubprocessError) as exc:
+        probe.kill()
+        return f"{exe} could not be run ({exc})"
+    if probe.returncode != 0:
+        return err.strip() or f"exit {probe.returncode}"
+    if not reached:
+        return ("the grader cannot reach a sandbox's socket folder through /proc/<pid>/root "
+                "(a security module or a /proc mount option forbids it)")
+    return None
 
 
 def _python_roots() -> list[str]:
