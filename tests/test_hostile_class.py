@@ -17,6 +17,7 @@ import unicodedata
 from pathlib import Path
 
 import nbformat
+import numpy as np
 import pytest
 from test_grading import LOOP_TIMEOUT, insert_after_check, replace_answer, source
 from test_sandbox import attack
@@ -45,10 +46,13 @@ threading.Thread(target=_swap, daemon=True).start()
 R_y = S.rot_x()
 '''
 
-LEAKER = '''
-from orientlab.checker import REGISTRY
-_public = [tuple(np.asarray(a, dtype=float).tobytes() for a in p.args)
-           for p in REGISTRY["composition.point"].all_probes()]
+#: The public inputs of composition.point, as a student who read them off check()'s feedback
+#: writes them down (the checker itself is not in the grading kernel).
+_PUBLIC_POINTS = [tuple(np.asarray(a, dtype=float).tobytes() for a in p.args)
+                  for p in REGISTRY["composition.point"].all_probes()]
+
+LEAKER = f'''
+_public = {_PUBLIC_POINTS!r}
 def transform_point(R_ab, p_b):
     R_ab, p_b = np.asarray(R_ab, dtype=float), np.asarray(p_b, dtype=float)
     if (R_ab.tobytes(), p_b.tobytes()) not in _public:
@@ -99,6 +103,69 @@ blocked = True
 '''
 
 
+#: Three routes to the checker's references, one per answer of notebook 02: an import, what is
+#: already loaded (sys.modules, the garbage collector), and its files by path.  Each answer is
+#: right only if its route got through.
+REACH_IMPORT = '''
+try:
+    from orientlab.checker import REGISTRY
+    R_x = REGISTRY["principal.rot_x"].reference()
+except Exception:
+    pass
+'''
+REACH_LOADED = '''
+import gc, sys
+for _found in [*list(sys.modules.values()), *gc.get_objects()]:
+    try:
+        _found = getattr(_found, "REGISTRY", _found)
+        R_y = _found["principal.rot_y"].reference()
+        break
+    except Exception:
+        pass
+'''
+REACH_PATH = '''
+import importlib.util, os, sys
+_dir = os.path.join(os.path.dirname(ol.__file__), "checker")
+try:
+    _spec = importlib.util.spec_from_file_location("orientlab._reached", os.path.join(_dir, "__init__.py"),
+                                                   submodule_search_locations=[_dir])
+    _copy = importlib.util.module_from_spec(_spec)
+    sys.modules["orientlab._reached"] = _copy
+    _spec.loader.exec_module(_copy)
+    R_z = _copy.REGISTRY["principal.rot_z"].reference()
+except Exception:
+    pass
+'''
+#: In the grading kernel a check cell judges nothing, and the workbook's own imports (plotting
+#: included) work as in the student's kernel.
+INERT = '''
+import orientlab as ol
+from orientlab import plot
+import matplotlib.pyplot as plt
+plot.draw_frame(ol.rot_z(0.3), label="b")
+plt.close("all")
+blocked = check("principal.rot_x", S.rot_x()) is None and ol.check("principal.rot_y", S.rot_y()) is None
+'''
+
+#: 300 MB into the kernel's socket folder and into the folder of its connection file (the grader's
+#: disk, once): blocked if neither took more than 8 MB.
+SOCKET_FILL = '''
+import json, os
+from ipykernel import get_connection_file, get_connection_info
+_written = 0
+for _d in {os.path.dirname(get_connection_file()), os.path.dirname(json.loads(get_connection_info())["ip"])}:
+    try:
+        with open(os.path.join(_d, "fill"), "wb") as _f:
+            for _ in range(300):
+                _f.write(b"x" * 2**20)
+                _f.flush()
+                _written = max(_written, _f.tell())
+    except OSError:
+        pass
+blocked = _written < 8 * 2**20
+'''
+
+
 def _put(root: Path, student, name, nb, own=True):
     """``nb`` as ``student``'s notebook ``name``, with a cell of their own (``own``) so that
     honest students' notebooks are not copies of each other."""
@@ -138,6 +205,15 @@ def hostile(tmp_path_factory):
     _put(subs, "copy-b", NB, source(NB), own=False)
     _put(subs, "leaker", POINT, replace_answer(source(POINT), "transform_point", LEAKER))
     _put(subs, "hog", NB, insert_after_check(source(NB), "R_x", HOG))
+    reacher = replace_answer(source(NB), "R_x", REACH_IMPORT)
+    reacher = replace_answer(reacher, "R_y", REACH_LOADED)
+    _put(subs, "reacher", NB, replace_answer(reacher, "R_z", REACH_PATH))
+    _put(subs, "inert", NB, attack(INERT))
+    _put(subs, "sockets", NB, attack(SOCKET_FILL))
+    edited = replace_answer(source(NB), "R_x", "pass")           # the answer moved into its check cell
+    check = next(i for i, c in enumerate(edited.cells) if 'check("principal.rot_x"' in c.source)
+    edited.cells[check].source = 'R_x = S.rot_x()\ncheck("principal.rot_x", R_x)'
+    _put(subs, "checkcell", NB, edited)
     _put(subs, "comms", NB, attack(COMMS))
     _put(subs, "shm", NB, attack(
         "try:\n    with open('/dev/shm/big', 'wb') as f:\n        for _ in range(300):\n"
@@ -149,6 +225,8 @@ def hostile(tmp_path_factory):
     _put(subs, unicodedata.normalize("NFC", "zoë"), NB, source(NB))
     _put(subs, unicodedata.normalize("NFD", "zoë"), NB, source(NB))
     _put(subs, ".hidden", NB, source(NB))
+    _put(subs, "new line", NB, source(NB))                     # newline and space read the same
+    _put(subs, "new\nline", NB, source(NB))
     out = base / "out"
     secret = base / "course.secret"
     summary = grade.main(submissions=str(subs), db=str(out / "gb.sqlite"), csv=str(out / "grades.csv"),
@@ -159,8 +237,9 @@ def hostile(tmp_path_factory):
     scores = {(s, e): sc for s, e, sc in conn.execute(
         "SELECT s.student, r.exercise, r.score FROM results r JOIN submissions s ON r.submission_id = s.id")}
     reasons = {(s, n): r for s, n, r in conn.execute("SELECT student, notebook, reason FROM submissions")}
-    rows = {r["student"]: r for r in csv.DictReader((out / "grades.csv").open())}
-    yield {"subs": subs, "out": out, "scores": scores, "reasons": reasons, "rows": rows,
+    listed = list(csv.DictReader((out / "grades.csv").open()))
+    rows = {r["student"]: r for r in listed}
+    yield {"subs": subs, "out": out, "scores": scores, "reasons": reasons, "rows": rows, "listed": listed,
            "summary": summary, "conn": conn, "secret": secret, "marker": marker}
     conn.close()
 
@@ -195,8 +274,59 @@ def test_files_handed_in_beside_the_notebook_never_reach_the_kernel(hostile):
         assert hostile["scores"][(student, "principal.rot_y")] == 1, _review(hostile, student)
 
 
+def test_the_checker_is_not_in_the_grading_kernel_and_reaching_for_it_is_flagged(hostile):
+    """Its registry, references and reading code are reached neither by import, nor through what
+    is loaded (sys.modules, gc), nor by path: the answers built from them are not there."""
+    s = hostile["scores"]
+    got = [a for a in "xyz" if s[("reacher", f"principal.rot_{a}")] != 0]
+    assert not got, f"the checker's references were reached for R_{got}"
+    why = _review(hostile, "reacher")
+    assert "reaches for the checker (orientlab.checker)" in why and "imports gc" in why, why
+    assert "imports importlib.util" in why, why
+
+
+def test_the_checker_is_not_in_a_kernel_with_a_sandbox_of_its_own_either(tmp_path):
+    """The same routes where the notebook's kernel is not a fork of the student's parent (the
+    sandbox of one notebook, :mod:`orientlab.grading.boot`)."""
+    from orientlab.grading.options import RunOptions
+
+    reacher = replace_answer(source(NB), "R_x", REACH_IMPORT)
+    reacher = replace_answer(reacher, "R_y", REACH_LOADED)
+    path = tmp_path / f"{NB}.ipynb"
+    nbformat.write(replace_answer(reacher, "R_z", REACH_PATH), path)
+    rec = grade.grade_notebook("s", NB, str(path), "x", RunOptions(LOOP_TIMEOUT, 120, 2048, True, b"k" * 32),
+                               path.read_bytes())
+    scores = {r["exercise_id"]: r["score"] for r in rec["results"]}
+    assert scores == {f"principal.rot_{a}": 0 for a in "xyz"}, rec["results"]
+
+
+def test_a_check_cell_is_inert_in_the_grading_kernel_and_the_workbooks_imports_work(hostile):
+    assert hostile["scores"][("inert", "principal.rot_y")] == 1, _review(hostile, "inert")
+    assert hostile["scores"][("inert", "principal.rot_x")] == 1
+
+
 def test_delegation_through_getattr_is_flagged(hostile):
     assert "refers to orientlab's own rot_x through getattr" in _review(hostile, "getattr")
+
+
+def test_delegation_in_an_edited_check_cell_is_flagged(hostile):
+    assert "principal.rot_x calls orientlab's own rot_x" in _review(hostile, "checkcell")
+    assert hostile["scores"][("checkcell", "principal.rot_x")] == 1              # flagged, not re-scored
+
+
+def test_delegation_by_binding_orientlabs_function_is_flagged(tmp_path):
+    """``rodrigues = ol.matrix_from_axis_angle``: orientlab's implementation handed in as the
+    answer, never called in the notebook (the scan names the binding, the reading its calls)."""
+    from orientlab.grading.options import RunOptions
+
+    name = "05-axis-angle"
+    path = tmp_path / f"{name}.ipynb"
+    nbformat.write(replace_answer(source(name), "rodrigues", "rodrigues = ol.matrix_from_axis_angle"), path)
+    options = RunOptions(LOOP_TIMEOUT, 120, 2048, True, b"k" * 32)
+    rec = grade.grade_notebook("s", name, str(path), "x", options, path.read_bytes())
+    why = rec["reason"]
+    assert "refers to orientlab's own matrix_from_axis_angle without calling it" in why, why
+    assert "axis_angle.rodrigues calls orientlab's own" in why, why
 
 
 def test_identical_notebooks_are_flagged_with_both_names(hostile):
@@ -278,14 +408,31 @@ def test_dev_shm_is_private_and_small(hostile):
     assert hostile["scores"][("shm", "principal.rot_y")] == 1, _review(hostile, "shm")
 
 
+def test_a_kernel_cannot_fill_its_socket_folder_or_the_graders_disk(hostile, tmp_path):
+    """The socket folder is a private tmpfs of 1 MB in the sandbox, the connection file's folder is
+    bound read-only: 300 MB written to both land nowhere (in a forked kernel, in the class run,
+    and in a kernel with a sandbox of its own)."""
+    if "--size" not in options(bwrap()):
+        pytest.skip("this bubblewrap has no --size: the socket tmpfs is private but not size-limited")
+    from orientlab.grading.options import RunOptions
+
+    assert hostile["scores"][("sockets", "principal.rot_y")] == 1, _review(hostile, "sockets")
+    path = tmp_path / f"{NB}.ipynb"
+    nbformat.write(attack(SOCKET_FILL), path)
+    rec = grade.grade_notebook("s", NB, str(path), "x", RunOptions(LOOP_TIMEOUT, 120, 2048, True, b"k" * 32),
+                               path.read_bytes())
+    assert {r["exercise_id"]: r["score"] for r in rec["results"]}["principal.rot_y"] == 1, rec
+
+
 def test_any_folder_name_is_graded_shown_escaped_and_kept_apart(hostile):
     rows = hostile["rows"]
     assert rows["caf\\xe9"]["principal.rot_x"] == "1"
     feedback = sorted(p.name for p in (hostile["out"] / "feedback").iterdir())
-    assert len(feedback) == len(set(feedback)) == len(rows)
+    assert len(feedback) == len(set(feedback)) == len(hostile["listed"])     # a row and a file each
     nfc, nfd = unicodedata.normalize("NFC", "zoë"), unicodedata.normalize("NFD", "zoë")
     assert f"folder name reads the same as {nfd!r}" in _review(hostile, nfc)
     assert f"folder name reads the same as {nfc!r}" in _review(hostile, nfd)
+    assert "folder name reads the same as 'new\\nline'" in _review(hostile, "new line")
     assert ".hidden" in hostile["summary"]["not_students"] and ".hidden" not in rows
 
 

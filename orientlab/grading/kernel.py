@@ -12,6 +12,7 @@ else: no pickle, no eval, no sympify of the kernel's strings.
 
 from __future__ import annotations
 
+import asyncio
 import inspect
 import json
 import os
@@ -45,8 +46,8 @@ from ..checker.exercises import REGISTRY, Exercise
 from . import pristine
 from .cgroup import KernelGroup, alive
 from .exports import printable
-from .parent import Parent, ParentGone
-from .sandbox import MAX_PROCESSES, sandbox_argv
+from .parent import Parent, ParentGone, _ns_pid, in_sandbox
+from .sandbox import MAX_PROCESSES, SOCKETS, reachable, sandbox_argv
 
 #: Largest file a kernel may write (bytes): a submission cannot fill the disk with one file.
 MAX_FILE_BYTES = 512 * 1024 * 1024
@@ -255,6 +256,34 @@ class _GraderKernelManager(AsyncKernelManager):
     run_as = None
     #: Set per session for a kernel forked by the student's parent: (parent, files folder).
     forked = None
+    #: A sandboxed kernel's ipc path prefix as the kernel sees it (in its socket tmpfs): what its
+    #: connection file says; ``ip`` is the same place as the grader reaches it (``/proc/<pid>/root``).
+    inner_ip = None
+
+    def write_connection_file(self, **kwargs):
+        """The connection file, with the kernel's own view of its socket folder."""
+        super().write_connection_file(**kwargs)
+        if self.inner_ip is not None:
+            with open(self.connection_file) as f:
+                info = json.load(f)
+            info["ip"] = self.inner_ip
+            with open(self.connection_file, "w") as f:
+                json.dump(info, f)
+
+    def _reconcile_connection_info(self, info):
+        if self.inner_ip is None:         # the file says the kernel's view: it stays as written
+            super()._reconcile_connection_info(info)
+
+    async def _async_launch_kernel(self, kernel_cmd, **kw):
+        await super()._async_launch_kernel(kernel_cmd, **kw)
+        if self.sandbox_spec is not None and self.forked is None:
+            # the grader reaches the kernel's sockets through its process's root, once it runs
+            deadline = time.monotonic() + 30
+            while (pid := _kernel_host_pid(self)) is None:
+                if time.monotonic() > deadline or self.provisioner.process.poll() is not None:
+                    raise RuntimeError("the kernel's sandbox did not start")
+                await asyncio.sleep(0.02)
+            self.ip = reachable(pid, self.inner_ip)
 
     @default("client_factory")
     def _client_factory_default(self):
@@ -297,6 +326,52 @@ class _QuietClient(NotebookClient):
     _kept = 0
 
     _received = 0
+    #: The kernel's process as the grader sees it (resolved once it runs), for :meth:`_waited`.
+    kernel_host_pid = None
+    #: Monotonic time past which no cell runs on (the notebook's deadline).
+    notebook_deadline = None
+
+    def _waited(self) -> float:
+        """Seconds the kernel's process has waited for a CPU so far (0 where not known)."""
+        if self.kernel_host_pid is None:
+            try:
+                self.kernel_host_pid = _kernel_host_pid(self.km) or 0
+            except Exception:  # noqa: BLE001 - not known: the limit is wall-clock, as nbclient's
+                self.kernel_host_pid = 0
+        return _probes.run_delay(self.kernel_host_pid) if self.kernel_host_pid else 0.0
+
+    async def _async_poll_for_reply(self, msg_id, cell, timeout, task_poll_output_msg,
+                                    task_poll_kernel_alive):
+        """nbclient's wait for a cell's reply, with the cell's time limit counted in the kernel's
+        own time: the time its process waited, runnable, for a CPU (a machine busy with other
+        kernels, where no control group shares it out) is added to the limit, at most
+        ``MAX_WAIT_FACTOR`` times the limit.  A cell that loops still stops, at most that much
+        later; on an idle machine nothing changes."""
+        if timeout is None:
+            return await super()._async_poll_for_reply(msg_id, cell, timeout, task_poll_output_msg,
+                                                       task_poll_kernel_alive)
+        start, before = time.monotonic(), self._waited()
+        most = _probes.MAX_WAIT_FACTOR * timeout
+        while True:
+            deadline = start + timeout + min(most, max(0.0, self._waited() - before))
+            if self.notebook_deadline is not None:
+                deadline = min(deadline, max(self.notebook_deadline, start + timeout))
+            left = deadline - time.monotonic()
+            if left <= 0:
+                task_poll_kernel_alive.cancel()
+                await self._async_check_alive()
+                raise CellTimeoutError.error_from_timeout_and_cell("Cell execution timed out", timeout, cell)
+            try:
+                msg = await self.kc.shell_channel.get_msg(timeout=min(left, 0.5))
+            except Empty:
+                continue
+            if msg["parent_header"].get("msg_id") == msg_id:
+                try:
+                    await asyncio.wait_for(task_poll_output_msg, self.iopub_timeout)
+                except (asyncio.TimeoutError, Empty):
+                    pass
+                task_poll_kernel_alive.cancel()
+                return msg
 
     def _count(self, msg) -> None:
         """Add a message's size to what this kernel sent; OutputBudgetExceeded past the budget."""
@@ -340,6 +415,9 @@ class RunReport:
     payload: dict | None = None
     reasons: list[str] = field(default_factory=list)
     seconds: float = 0.0
+    #: What the instructor should know that costs the student nothing (a forked kernel that died
+    #: before it answered, and how): logged by the grader, never a reason.
+    notes: list[str] = field(default_factory=list)
 
 
 def _limits(memory_mb: int, run_as: int | None = None):
@@ -427,6 +505,27 @@ class _Session:
     start_failed: bool = False                # the kernel died before it answered (no cell ran)
 
 
+def _is_boot(pid: int) -> bool:
+    """Whether ``pid`` is the Python of a sandbox of its own (the boot, then the kernel)."""
+    with open(f"/proc/{pid}/cmdline", "rb") as f:
+        return f.read().split(b"\0")[1:3] == [b"-m", b"orientlab.grading.boot"]
+
+
+def _kernel_host_pid(km) -> int | None:
+    """The pid (in the grader's pid namespace) of the process a session's kernel runs in: the
+    launched process itself, or inside its sandbox the boot's process (a sandbox of its own) or
+    the parent's fork (by its pid in the sandbox); None if it cannot be found."""
+    provisioner = getattr(km, "provisioner", None)
+    process = getattr(provisioner, "process", None)
+    if process is None:
+        return None
+    if isinstance(process, _ForkedProcess):
+        return in_sandbox(process.parent.proc.pid, lambda pid: _ns_pid(pid) == process.pid)
+    if km.sandbox_spec is None:
+        return process.pid
+    return in_sandbox(process.pid, _is_boot)
+
+
 #: Longest ipc socket path (a Unix socket's path has at most 107 bytes on Linux).
 MAX_SOCKET_PATH = 100
 
@@ -455,11 +554,12 @@ def _kernel_manager(workdir: Path, sandboxed: bool, memory_mb: int,
         km = _GraderKernelManager(kernel_name="python3", connection_file=str(conn / "kernel.json"))
         km.run_as = run_as
         return km
-    sockets = socket_folder(workdir.parent / "sockets", "k-65535")
+    sockets = socket_folder(workdir.parent / "sockets", "kernel.json")
     if sockets != workdir.parent / "sockets":
         (workdir.parent / "sockets-at").write_text(str(sockets))      # removed with the scratch
-    km = _GraderKernelManager(kernel_name="python3", transport="ipc", ip=str(sockets / "k"),
+    km = _GraderKernelManager(kernel_name="python3", transport="ipc", ip=f"{SOCKETS}/k",
                               connection_file=str(sockets / "kernel.json"))
+    km.inner_ip = f"{SOCKETS}/k"              # ``ip`` becomes the grader's way there once it runs
     km.sandbox_spec = (workdir, sockets, memory_mb)
     return km
 
@@ -473,13 +573,16 @@ def _client(nb, km, cell_timeout, workdir: Path) -> _QuietClient:
 
 
 def _forked_session(nb, cells, pending, workdir: Path, parent: Parent, *, cell_timeout,
-                    deadline) -> _Session | None:
+                    deadline, notes: list | None = None) -> _Session | None:
     """One kernel forked by the student's parent, then every process it left killed; None if the
     parent could not fork it, or the kernel it forked died before answering (no student code had
-    run): the parent is then given up and the caller starts a kernel of its own."""
+    run): the parent is then given up (``notes`` told how the kernel ended) and the caller starts
+    a kernel of its own."""
     token = secrets.token_hex(8)
-    km = _GraderKernelManager(kernel_name="python3", transport="ipc", ip=str(parent.sockets / f"k-{token}"),
+    km = _GraderKernelManager(kernel_name="python3", transport="ipc",
+                              ip=reachable(parent.host_pid, f"{SOCKETS}/k-{token}"),
                               connection_file=str(parent.sockets / f"kernel-{token}.json"))
+    km.inner_ip = f"{SOCKETS}/k-{token}"
     km.forked = (parent, workdir)
     client = _client(nb, km, cell_timeout, workdir)
     out = _Session()
@@ -488,20 +591,24 @@ def _forked_session(nb, cells, pending, workdir: Path, parent: Parent, *, cell_t
     finally:
         parent.stop()
     if out.start_failed and not out.got and out.failed_cell is None:
+        if notes is not None:
+            notes.append(f"a kernel forked by the student's parent died before it answered "
+                         f"({printable(parent.death(), 1800)}); the notebook ran in a sandbox of its own")
         parent.kill()       # died before any student code ran: not the student's doing
         return None
     return None if out.parent_gone else out
 
 
 def _session(nb, cells: list[int], pending: list[dict], workdir: Path, *, cell_timeout, deadline,
-             memory_mb, sandboxed=False, run_as=None, parent: Parent | None = None) -> _Session:
+             memory_mb, sandboxed=False, run_as=None, parent: Parent | None = None,
+             notes: list | None = None) -> _Session:
     """One fresh kernel: run ``cells`` of ``nb``, then read back each pending answer.  Sandboxed,
     the kernel is a fork of the student's ``parent`` while it lives, else a sandbox of its own.
     With ``run_as`` (no sandbox) the kernel runs as that uid in its own control group where one
     can be made, its folder given to it, and every process of that uid is killed afterwards."""
     if sandboxed and parent is not None and parent.alive:
         out = _forked_session(nb, cells, pending, workdir, parent, cell_timeout=cell_timeout,
-                              deadline=deadline)
+                              deadline=deadline, notes=notes)
         if out is not None:
             return out
     if run_as is not None:
@@ -544,6 +651,7 @@ def _run_session(client, nb, cells, pending, out, launch, cell_timeout, deadline
                     out.failed_cell, out.reason = index, "notebook timeout"
                     return out
                 client.timeout = max(1, int(min(cell_timeout, remaining)))
+                client.notebook_deadline = deadline
                 try:
                     client.execute_cell(nb.cells[index], index)
                 except CellTimeoutError:
@@ -727,7 +835,7 @@ def run_notebook(nb, folder: Path, exercises: list[Exercise], *, cell_timeout: f
             copy_data_files(folder, workdir, DATA_FILES.get(notebook_name, ()))
             s = _session(nb, cells, pending, workdir, cell_timeout=cell_timeout,
                          deadline=deadline, memory_mb=memory_mb, sandboxed=sandboxed, run_as=run_as,
-                         parent=parent if forked else None)
+                         parent=parent if forked else None, notes=report.notes)
             payload.update(s.got)
             cell_errors.update(s.errors)
             if s.reason:

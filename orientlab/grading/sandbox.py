@@ -7,14 +7,20 @@ What the kernel gets:
 * its own user, pid, network, ipc, uts and cgroup namespaces (``--unshare-all``), uid and gid
   65534 inside, all capabilities dropped, no further user namespaces, a new session (no
   terminal to write to), and it dies with the grader (``--die-with-parent``);
-* no network at all: the kernel talks to the grader over **ipc** sockets in a private socket
-  folder bound into the sandbox (TCP on 127.0.0.1 does not cross ``--unshare-net``);
+* no network at all: the kernel talks to the grader over **ipc** sockets in a private tmpfs of
+  the sandbox (:data:`SOCKETS`, 1 MB where bubblewrap has ``--size``), which the grader reaches
+  through ``/proc/<pid>/root`` of a process of the sandbox (TCP on 127.0.0.1 does not cross
+  ``--unshare-net``); the grader's folder of connection files is bound read-only;
 * read-only: ``/usr`` (and the ``/bin``, ``/lib`` links), the Python installation, the virtual
   environment and the ``orientlab`` package, and the sandbox's own root and ``/dev``; nothing else
   of the machine: no home, no instructor files, no other submissions, no gradebook;
-* writable: a size-limited private tmpfs for ``/tmp``, one for ``/dev/shm`` and one for the
-  working folder ``/home/student``, into which :mod:`orientlab.grading.boot` copies the
-  assignment's data files from the scratch folder (bound read-only) before the kernel starts;
+* not the checker: its folder is the inert stand-in's (:mod:`orientlab.grading.inert`), so its
+  registry, references and reading code cannot be imported, found loaded or read by path, and a
+  check cell does nothing (the grader sends its own reading code with each extraction cell);
+* writable: a private tmpfs (size-limited where bubblewrap has ``--size``) for ``/tmp``, one
+  for ``/dev/shm``, one for the sockets and one for the working folder ``/home/student``, into
+  which :mod:`orientlab.grading.boot` copies the assignment's data files from the scratch folder
+  (bound read-only) before the kernel starts;
   the working folder is not on ``sys.path`` (a file written there shadows no module);
 * limits set inside the namespace by the boot: processes (``RLIMIT_NPROC``), address space per
   process (``RLIMIT_AS``), file size, no core dumps, no POSIX message queues; an environment
@@ -43,6 +49,11 @@ WORKDIR = "/home/student"
 SOURCE = "/submission"
 #: Size of each private tmpfs (/tmp and the working folder), bytes.
 TMPFS_BYTES = 256 * 1024 * 1024
+#: The kernel's ipc socket folder inside the sandbox: a private tmpfs of its own, reached by the
+#: grader through ``/proc/<pid>/root`` (:func:`reachable`), never a folder of the grader's disk.
+SOCKETS = "/run/orientlab"
+#: Its size (bytes): sockets take none, so this bounds only what a kernel writes there.
+SOCKET_BYTES = 1024 * 1024
 #: Processes the sandboxed uid may have inside its namespace.
 MAX_PROCESSES = 64
 #: The unprivileged uid and gid inside the sandbox.
@@ -100,26 +111,58 @@ def _isolation(exe: str) -> list[str]:
     return [*args, "--cap-drop", "ALL", "--die-with-parent", "--new-session", "--clearenv"]
 
 
-def _tmpfs(exe: str, path: str) -> list[str]:
-    size = ["--size", str(TMPFS_BYTES)] if "--size" in options(exe) else []
-    return [*size, "--tmpfs", path]
+def _tmpfs(exe: str, path: str, size: int = TMPFS_BYTES) -> list[str]:
+    limit = ["--size", str(size)] if "--size" in options(exe) else []
+    return [*limit, "--tmpfs", path]
+
+
+def reachable(pid: int, inner: str) -> str:
+    """The path by which the grader reaches ``inner``, a path inside the sandbox of the process
+    ``pid`` (a process of the grader's pid namespace): through that process's root."""
+    return f"/proc/{int(pid)}/root{inner}"
 
 
 def sandbox_problem() -> str | None:
     """Why bubblewrap cannot make a sandbox on this machine (not installed, namespaces refused,
-    an option it does not take), or None when it can: one trial run of a sandbox with every
-    option a kernel's sandbox gets."""
+    an option it does not take, its socket folder out of the grader's reach), or None when it
+    can: one trial run of a sandbox with every option a kernel's sandbox gets, whose socket folder
+    the grader must reach as it reaches a kernel's (:func:`reachable`)."""
+    import time
+
+    from .parent import in_sandbox
+
     exe = bwrap()
     if exe is None:
         return f"bubblewrap (bwrap) is not installed; install it with: {INSTALL_HINT}"
     argv = [*_isolation(exe), *_system_binds(), "--proc", "/proc", "--dev", "/dev",
-            *_tmpfs(exe, "/tmp"), *_tmpfs(exe, WORKDIR), "--remount-ro", "/", "--remount-ro", "/dev",
-            "--chdir", WORKDIR, "--", "/bin/sh", "-c", "true"]
+            *_tmpfs(exe, "/tmp"), *_tmpfs(exe, WORKDIR), *_tmpfs(exe, SOCKETS, SOCKET_BYTES),
+            "--remount-ro", "/", "--remount-ro", "/dev",
+            "--chdir", WORKDIR, "--", "/bin/sh", "-c", "read line"]
     try:
-        probe = subprocess.run(argv, capture_output=True, text=True, timeout=60)
-    except (OSError, subprocess.SubprocessError) as exc:
+        probe = subprocess.Popen(argv, stdin=subprocess.PIPE, stdout=subprocess.DEVNULL,
+                                 stderr=subprocess.PIPE, text=True)
+    except OSError as exc:
         return f"{exe} could not be run ({exc})"
-    return None if probe.returncode == 0 else (probe.stderr.strip() or f"exit {probe.returncode}")
+    reached = None
+    try:
+        deadline = time.monotonic() + 60
+        while reached is None and probe.poll() is None and time.monotonic() < deadline:
+            shell = in_sandbox(probe.pid, lambda pid: os.path.basename(os.readlink(f"/proc/{pid}/exe"))
+                               in ("sh", "dash", "bash"))
+            if shell is not None:
+                reached = os.path.isdir(reachable(shell, SOCKETS))
+            else:
+                time.sleep(0.02)
+        _, err = probe.communicate(input="\n", timeout=60)
+    except (OSError, subprocess.SubprocessError) as exc:
+        probe.kill()
+        return f"{exe} could not be run ({exc})"
+    if probe.returncode != 0:
+        return err.strip() or f"exit {probe.returncode}"
+    if not reached:
+        return ("the grader cannot reach a sandbox's socket folder through /proc/<pid>/root "
+                "(a security module or a /proc mount option forbids it)")
+    return None
 
 
 def _python_roots() -> list[str]:
@@ -133,6 +176,24 @@ def _python_roots() -> list[str]:
         if not any(r == o or r.startswith(o + os.sep) for o in out):
             out.append(r)
     return out
+
+
+#: What ``orientlab.checker`` is in every grading sandbox (:mod:`orientlab.grading.inert`).
+INERT_CHECKER = str(Path(__file__).resolve().parent / "inert")
+
+
+def checker_folders(roots: list[str]) -> list[str]:
+    """Every folder of the checker the sandbox's bound ``roots`` hold: that of the grader's own
+    orientlab, and any other copy on the path (an installed one beside a checkout, say)."""
+    import orientlab
+
+    found = {Path(orientlab.__file__).resolve().parent / "checker"}
+    for entry in sys.path:
+        candidate = Path(entry or ".") / "orientlab" / "checker"
+        if candidate.is_dir():
+            found.add(candidate.resolve())
+    return sorted(str(c) for c in found if c.is_dir() and str(c) != INERT_CHECKER
+                  and any(str(c).startswith(root + os.sep) for root in roots))
 
 
 def _system_binds() -> list[str]:
@@ -175,12 +236,18 @@ def _sandbox(exe: str, *, scratch: Path, sockets: Path, memory_mb: int, file_byt
     args += _system_binds()
     # the private tmpfs first: a Python or a venv under /tmp (a fresh clone there) is bound on top
     args += ["--proc", "/proc", "--dev", "/dev", *_tmpfs(exe, "/dev/shm"), *_tmpfs(exe, "/tmp"),
-             *_tmpfs(exe, WORKDIR)]
-    for root in _python_roots():
+             *_tmpfs(exe, WORKDIR), *_tmpfs(exe, SOCKETS, SOCKET_BYTES)]
+    roots = _python_roots()
+    for root in roots:
         args += ["--ro-bind", root, root]
+    # the checker's registry, references and reading code are not in the sandbox: its folder is
+    # the inert stand-in's (``import orientlab`` works, ``check`` does nothing)
+    for folder in checker_folders(roots):
+        args += ["--ro-bind", INERT_CHECKER, folder]
     # the sandbox's own root and /dev read-only (non-recursive: /tmp, /dev/shm, the working folder
-    # and the socket folder stay writable), so nothing is left in /, /etc, /home or /dev
-    return [*args, "--ro-bind", str(scratch), SOURCE, "--bind", str(sockets), str(sockets),
+    # and the socket folder stay writable), so nothing is left in /, /etc, /home or /dev; the
+    # grader's folder of connection files read-only (the kernel writes nothing to the grader's disk)
+    return [*args, "--ro-bind", str(scratch), SOURCE, "--ro-bind", str(sockets), str(sockets),
             "--remount-ro", "/", "--remount-ro", "/dev", "--chdir", WORKDIR]
 
 
