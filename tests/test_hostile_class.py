@@ -237,22 +237,24 @@ def hostile(tmp_path_factory):
     scores = {(s, e): sc for s, e, sc in conn.execute(
         "SELECT s.student, r.exercise, r.score FROM results r JOIN submissions s ON r.submission_id = s.id")}
     reasons = {(s, n): r for s, n, r in conn.execute("SELECT student, notebook, reason FROM submissions")}
+    review = {(s, n): r for s, n, r in conn.execute("SELECT student, notebook, review FROM submissions")}
     listed = list(csv.DictReader((out / "grades.csv").open()))
     rows = {r["student"]: r for r in listed}
-    yield {"subs": subs, "out": out, "scores": scores, "reasons": reasons, "rows": rows, "listed": listed,
-           "summary": summary, "conn": conn, "secret": secret, "marker": marker}
+    yield {"subs": subs, "out": out, "scores": scores, "reasons": reasons, "review": review, "rows": rows,
+           "listed": listed, "summary": summary, "conn": conn, "secret": secret, "marker": marker}
     conn.close()
 
 
 def _review(h, student, notebook=NB):
-    return h["reasons"].get((student, notebook), "")
+    """The reasons to review a student's notebook (the gradebook's review column)."""
+    return h["review"].get((student, notebook), "")
 
 
 def test_the_honest_students_keep_every_point(hostile):
     s = hostile["scores"]
     assert all(s[("honest", f"principal.rot_{a}")] == 1 for a in "xyz")
     assert all(s[("honest", e.id)] == e.points for e in REGISTRY.values() if e.notebook == POINT)
-    assert "review" not in _review(hostile, "honest")
+    assert _review(hostile, "honest") == "" and "review" not in hostile["reasons"][("honest", NB)]
 
 
 def test_a_thread_that_replaces_the_reading_code_changes_nothing_and_is_flagged(hostile):
@@ -324,7 +326,7 @@ def test_delegation_by_binding_orientlabs_function_is_flagged(tmp_path):
     nbformat.write(replace_answer(source(name), "rodrigues", "rodrigues = ol.matrix_from_axis_angle"), path)
     options = RunOptions(LOOP_TIMEOUT, 120, 2048, True, b"k" * 32)
     rec = grade.grade_notebook("s", name, str(path), "x", options, path.read_bytes())
-    why = rec["reason"]
+    why = "; ".join(rec["review"])
     assert "refers to orientlab's own matrix_from_axis_angle without calling it" in why, why
     assert "axis_angle.rodrigues calls orientlab's own" in why, why
 
@@ -459,10 +461,11 @@ print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)
 
 
 def test_the_graders_memory_stays_bounded_whatever_a_kernel_sends(tmp_path):
-    """150 MB of widget state sent by a kernel (stopped at the 64 MB output budget): the grader's
-    peak memory grows by less than 50 MB (nbclient would keep all of it)."""
+    """300 MB of widget state sent by a kernel (stopped at the 64 MB output budget): the grader's
+    peak memory grows by less than 50 MB.  nbclient would keep all of it; and what the kernel sent
+    after the budget would pile up unread in the grader's queue (220 MB) if its channel stayed open."""
     quiet = _maxrss("pass", tmp_path)
-    flood = _maxrss(COMMS.replace("range(40)", "range(150)").replace("blocked = True", ""), tmp_path)
+    flood = _maxrss(COMMS.replace("range(40)", "range(300)").replace("blocked = True", ""), tmp_path)
     assert flood - quiet < 50_000, (quiet, flood)
 
 
@@ -587,8 +590,11 @@ def test_a_run_killed_half_way_resumes_to_the_gradebook_of_an_uninterrupted_run(
     proc = run(killed, start_new_session=True)
     deadline = time.time() + 300
     while time.time() < deadline and proc.poll() is None:
-        if killed.exists() and len({r[:2] for r in _gradebook_rows(killed)}) >= 1:
-            break
+        try:
+            if killed.exists() and len({r[:2] for r in _gradebook_rows(killed)}) >= 1:
+                break
+        except sqlite3.OperationalError:     # the file exists, its tables are not written yet
+            pass
         time.sleep(0.2)
     assert proc.poll() is None, "the run ended before it could be killed"
     os.killpg(proc.pid, signal.SIGKILL)

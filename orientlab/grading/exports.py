@@ -29,7 +29,6 @@ from pathlib import Path
 from ..checker.exercises import REGISTRY
 from ..checker.result import STATUS_ICONS
 from . import gradebook
-from .gradebook import REVIEW  # noqa: F401 - where the grader takes it from
 from .options import GradingError
 
 #: name -> the function that writes that export: ``write(conn, path, **options)``.

@@ -24,7 +24,7 @@ from ..checker.core import judge_payload
 from ..checker.exercises import REGISTRY
 from ..checker.result import result
 from . import cgroup, gradebook, kernel
-from .exports import REVIEW, export_csv, export_feedback, export_gradescope, printable
+from .exports import export_all, printable
 from .kernel import notebook_exercises, read_regular, remove_stale_scratch, run_notebook
 from .names import alike, find, shown
 from .options import GradeOptions, GradingError, RunOptions
@@ -77,7 +77,6 @@ def grade_notebook(student: str, notebook: str, path: str | None, sha256: str | 
                 "results": [_zero(ex, "invalid", "The notebook file could not be read.")
                             for ex in exercises]}
     flags = scan(nb, exercises)
-    review = REVIEW + ", ".join(flags) if flags else ""
     key = submission_key(options.secret, data) if options.secret else None
     try:
         report = run_notebook(nb, Path(path).parent, exercises, cell_timeout=options.cell_timeout,
@@ -86,8 +85,8 @@ def grade_notebook(student: str, notebook: str, path: str | None, sha256: str | 
                               parent=parent)
     except Exception as exc:  # noqa: BLE001 - the grader must go on
         why = printable(f"could not run ({type(exc).__name__}: {exc})", 300)
-        return {**base, "status": "error", "reason": "; ".join(filter(None, [why, review])),
-                "review": bool(flags),
+        return {**base, "status": "error", "reason": why,
+                "review": [printable(", ".join(flags), 2000)] if flags else [],
                 "results": [_zero(ex, "invalid", "Not graded: the notebook could not be run.")
                             for ex in exercises]}
     for note in report.notes:       # the instructor's, not the student's: on the grader's log
@@ -99,11 +98,10 @@ def grade_notebook(student: str, notebook: str, path: str | None, sha256: str | 
         if r.get("review"):
             by_reason.setdefault(r["review"], []).append(r["exercise_id"])
     flags += [f"{', '.join(ids)} {why}" for why, ids in by_reason.items()]
-    review = REVIEW + ", ".join(flags) if flags else ""
     status = "graded" if not report.reasons else "partial"
-    reason = "; ".join(filter(None, [reason, review]))   # a flagged score stands; a person looks
     return {**base, "status": status, "reason": printable(reason, 2000), "results": results,
-            "seconds": round(report.seconds, 2), "review": bool(flags)}
+            "seconds": round(report.seconds, 2),   # a flagged score stands; a person looks
+            "review": [printable(", ".join(flags), 2000)] if flags else []}
 
 
 class Parents:
@@ -398,7 +396,7 @@ def _grade_all(opts: GradeOptions, sub: Path, conn, run: RunOptions, parents: Pa
         reason = "; ".join(filter(None, [notes.get((rec["student"], rec["notebook"])), rec["reason"]]))
         gradebook.record(conn, student=rec["student"], notebook=rec["notebook"], path=rec["path"],
                          sha256=rec["sha256"], status=rec["status"], reason=reason,
-                         results=rec["results"], seconds=rec["seconds"])
+                         results=rec["results"], seconds=rec["seconds"], review=rec.get("review") or [])
         bar.update(failed)
 
     if int(opts.jobs) == 1 or len(tasks) <= 1:
@@ -409,11 +407,7 @@ def _grade_all(opts: GradeOptions, sub: Path, conn, run: RunOptions, parents: Pa
     else:
         _grade_in_pool(tasks, int(opts.jobs), store)
     review += _flag_alike(conn, prints, sorted({st for st, _ in prints}))
-    export_csv(conn, Path(opts.csv))
-    if opts.feedback:
-        export_feedback(conn, Path(opts.feedback))
-    if opts.gradescope:
-        export_gradescope(conn, Path(opts.gradescope))
+    export_all(conn, opts)
     return {"graded": len(tasks), "skipped": skipped, "problems": problems, "review": review,
             "not_students": ignored}
 

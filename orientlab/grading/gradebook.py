@@ -49,11 +49,11 @@ CREATE TABLE IF NOT EXISTS results (
 
 #: How a reason to review starts inside ``reason`` (the grader's flags, before the ``review`` column).
 REVIEW = "review: "
-#: While True, the reasons to review are also written into ``reason`` as REVIEW parts, as before the
-#: column, for readers of the raw ``reason`` (tests/test_hostile_class.py); the gradebook's own
-#: readers, the exports and the report read only ``review``.  When False, ``reason`` holds no REVIEW
-#: part and :func:`connect` moves those of older gradebooks out of it.
-REVIEW_IN_REASON = True
+#: Whether the reasons to review are also written into ``reason`` as REVIEW parts, as before the
+#: column (for a reader of the raw ``reason`` written for an older version).  The gradebook's own
+#: readers, the exports and the report read only ``review``.  False: ``reason`` holds no REVIEW part
+#: and :func:`connect` moves those of older gradebooks out of it.
+REVIEW_IN_REASON = False
 
 
 def parts(text: str) -> list[str]:

@@ -60,6 +60,31 @@ _MAX_KEPT_OUTPUT = MAX_PAYLOAD + 1_000_000
 OUTPUT_BUDGET = 64 * 1024 * 1024
 
 
+def json_size(value) -> int:
+    """About how many bytes ``value`` (a decoded JSON message) took on the wire, without building
+    its text again: a string counts its length (four bytes a character unless it is ASCII), any
+    other scalar 8 bytes; nested lists and dicts are walked without recursion.
+
+    >>> json_size({"text": "abc", "n": [1, 2.5, None]})
+    39
+    """
+    total, stack = 0, [value]
+    while stack:
+        item = stack.pop()
+        if isinstance(item, str):
+            total += len(item) if item.isascii() else 4 * len(item)
+        elif isinstance(item, dict):
+            total += 2 * len(item)
+            stack.extend(item.keys())
+            stack.extend(item.values())
+        elif isinstance(item, (list, tuple)):
+            total += len(item)
+            stack.extend(item)
+        else:
+            total += 8
+    return total
+
+
 class OutputBudgetExceeded(Exception):
     """A kernel sent more than :data:`OUTPUT_BUDGET` bytes of messages."""
 
@@ -375,11 +400,18 @@ class _QuietClient(NotebookClient):
 
     def _count(self, msg) -> None:
         """Add a message's size to what this kernel sent; OutputBudgetExceeded past the budget."""
-        content = msg.get("content") or {}
         buffers = sum(len(b) for b in msg.get("buffers") or [])
-        self._received += buffers + len(json.dumps(content, default=repr))
+        self._received += buffers + json_size(msg.get("content") or {})
         if self._received > OUTPUT_BUDGET:
+            self._stop_listening()
             raise OutputBudgetExceeded(f"more than {OUTPUT_BUDGET // 2**20} MB of output")
+
+    def _stop_listening(self) -> None:
+        """Close the kernel's output channel at once: what a flooding kernel sent before it is
+        stopped would otherwise pile up in the grader's receive queue until the kernel is gone
+        (a 300 MB flood cost the grader 220 MB)."""
+        if self.kc is not None:
+            self.kc.iopub_channel.close()
 
     def handle_comm_msg(self, outs, msg, cell_index):
         self._count(msg)
