@@ -4,6 +4,7 @@ Each answer below is a correct compose that also does something hostile to its r
 must still say "correct", in time, and leave no process behind.
 """
 
+import contextlib
 import os
 import signal
 import subprocess
@@ -108,6 +109,16 @@ def test_a_reading_slowed_only_by_a_busy_machine_finishes_and_a_sleeping_one_doe
     CPU is not its own); an answer that sleeps is stopped at its limit all the same."""
     from orientlab.checker.probes import run_isolated
 
+    with _one_busy_cpu(20):
+        start = time.monotonic()
+        assert run_isolated(_uses_cpu(0.1), 0.3) == (["finished"], "done")
+        assert time.monotonic() - start > 0.3, "the machine was not busy: this test shows nothing"
+        assert run_isolated(_sleeps(5), 0.3) == ([], "timeout")
+
+
+@contextlib.contextmanager
+def _one_busy_cpu(seconds: float):
+    """This process (and what it starts) on one CPU, with three busy processes for ``seconds``."""
     saved = os.sched_getaffinity(0)
     os.sched_setaffinity(0, {min(saved)})
     hogs = []
@@ -115,15 +126,12 @@ def test_a_reading_slowed_only_by_a_busy_machine_finishes_and_a_sleeping_one_doe
         for _ in range(3):
             pid = os.fork()
             if pid == 0:                                    # pragma: no cover - a hog
-                end = time.monotonic() + 20
+                end = time.monotonic() + seconds
                 while time.monotonic() < end:
                     pass
                 os._exit(0)
             hogs.append(pid)
-        start = time.monotonic()
-        assert run_isolated(_uses_cpu(0.1), 0.3) == (["finished"], "done")
-        assert time.monotonic() - start > 0.3, "the machine was not busy: this test shows nothing"
-        assert run_isolated(_sleeps(5), 0.3) == ([], "timeout")
+        yield
     finally:
         for pid in hogs:
             os.kill(pid, signal.SIGKILL)
@@ -147,29 +155,12 @@ def _graded_on_one_busy_cpu(tmp_path, cell: str):
 
     nb = nbformat.v4.new_notebook(cells=[nbformat.v4.new_code_cell(c) for c in (
         "from orientlab.notebook import *", cell, "R_x = S.rot_x()")])
-    saved = os.sched_getaffinity(0)
-    os.sched_setaffinity(0, {min(saved)})
-    hogs = []
-    try:
-        for _ in range(3):
-            pid = os.fork()
-            if pid == 0:                                    # pragma: no cover - a hog
-                end = time.monotonic() + 120
-                while time.monotonic() < end:
-                    pass
-                os._exit(0)
-            hogs.append(pid)
-        with parent.Parent(2048, kernel.MAX_FILE_BYTES, 64) as p:
-            start = time.monotonic()
-            report = kernel.run_notebook(nb, tmp_path, kernel.notebook_exercises("02-principal-rotations"),
-                                         cell_timeout=CELL, timeout=300, memory_mb=2048, sandboxed=True,
-                                         notebook_name="02-principal-rotations", parent=p)
-            return report, time.monotonic() - start
-    finally:
-        for pid in hogs:
-            os.kill(pid, signal.SIGKILL)
-            os.waitpid(pid, 0)
-        os.sched_setaffinity(0, saved)
+    with _one_busy_cpu(120), parent.Parent(2048, kernel.MAX_FILE_BYTES, 64) as p:
+        start = time.monotonic()
+        report = kernel.run_notebook(nb, tmp_path, kernel.notebook_exercises("02-principal-rotations"),
+                                     cell_timeout=CELL, timeout=300, memory_mb=2048, sandboxed=True,
+                                     notebook_name="02-principal-rotations", parent=p)
+        return report, time.monotonic() - start
 
 
 _ONE_CPU = pytest.mark.skipif(

@@ -19,6 +19,7 @@ grading kernel would send for that secret).
 
 from __future__ import annotations
 
+import inspect
 import json
 import re
 import warnings
@@ -429,21 +430,13 @@ _GRAM_SCHMIDT = '''def normalize_rotation(M):
     Q, R = np.linalg.qr(M)
     Q = Q * np.sign(np.diag(R))
     return Q if np.linalg.det(Q) > 0 else Q * [1, 1, -1]'''
-_YAW_SIGN = '''def rpy_from_R(R):
-    c = np.hypot(R[0, 0], R[1, 0])
-    pitch = np.arctan2(-R[2, 0], c)
-    if c < 1e-12:
-        return 0.0, pitch, np.arctan2(R[0, 1], R[1, 1])
-    return np.arctan2(R[2, 1], R[2, 2]), pitch, np.arctan2(R[1, 0], R[0, 0])'''
-_NO_SIGN_FIX = '''def axis_angle_of(R):
-    angle = np.arccos(np.clip((np.trace(R) - 1) / 2, -1, 1))
-    if angle < 1e-12:
-        return np.array([1.0, 0.0, 0.0]), 0.0
-    if np.pi - angle > 1e-3:
-        w = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
-        return w / np.linalg.norm(w), angle
-    v = np.sqrt(np.maximum(np.diag(R) + 1, 0) / 2)
-    return v / np.linalg.norm(v), angle'''
+def _as_answer(function, name: str) -> str:
+    """The source of one of the functions above as the answer cell that defines ``name``."""
+    return inspect.getsource(function).replace(f"def {function.__name__}(", f"def {name}(", 1).strip()
+
+
+_YAW_SIGN = _as_answer(rpy_lock_yaw_sign, "rpy_from_R")
+_NO_SIGN_FIX = _as_answer(aa_no_sign_fix, "axis_angle_of")
 
 #: notebook -> [(answer variable, the cell that defines it, status, named mistake, words in the message)]
 NAMED_CASES = {
