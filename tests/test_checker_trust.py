@@ -262,6 +262,18 @@ def test_a_huge_power_is_refused_not_computed():
     assert r.status == "invalid" and "too large" in r.message
 
 
+def test_a_product_of_many_large_numbers_beside_a_symbol_is_refused_not_computed():
+    """Each factor is under the digit limit, their product is not: refused when read back, as the
+    evaluated product would have been (it took the grader's whole 30 s judging budget)."""
+    from orientlab.checker.coerce import AnswerError, from_tree
+
+    big = ["Integer", "1" + "0" * 199]
+    tree = ["Matrix", 1, 1, ["Mul", big, big, ["Symbol", "theta"]]]
+    with pytest.raises(AnswerError, match="too large"):
+        from_tree(tree)
+    assert from_tree(["Matrix", 1, 1, ["Mul", big, ["Symbol", "theta"]]]) is not None
+
+
 def test_a_list_of_columns_is_told_it_is_read_as_rows():
     cols = [list(S.rot_x()[:, j]) for j in range(3)]
     r = ol.check("principal.rot_x", cols)

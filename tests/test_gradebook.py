@@ -101,3 +101,18 @@ def test_flags_given_inside_the_reason_still_reach_the_column(tmp_path, monkeypa
         stored = conn.execute("SELECT reason FROM submissions WHERE student = 'a'").fetchone()[0]
         assert ("review: " in stored) is in_reason
         assert json.dumps(exports.gradescope_results(conn, "a")).count("touches builtins") == 2
+
+
+def test_flags_an_older_orientlab_writes_after_the_migration_are_kept(tmp_path):
+    """The column exists; an older orientlab then writes a flag into a reason (its way): the next
+    open moves it into the column beside the flags already there, and loses none."""
+    _old_gradebook(tmp_path / "old.sqlite")
+    gradebook.connect(tmp_path / "old.sqlite").close()                  # migrated
+    old = sqlite3.connect(tmp_path / "old.sqlite")                      # the older version writes
+    old.execute("UPDATE submissions SET reason = 'review: an edited check cell' WHERE id = 1")
+    old.commit()
+    old.close()
+    conn = gradebook.connect(tmp_path / "old.sqlite")
+    reason, review = conn.execute("SELECT reason, review FROM submissions WHERE id = 1").fetchone()
+    assert gradebook.parts(review) == [*FLAGS, "an edited check cell"] and reason == ""
+    conn.close()

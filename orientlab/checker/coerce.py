@@ -339,6 +339,10 @@ def from_tree(tree, symbols: dict | None = None):
             return sp.Pow(base, expo, evaluate=_numbers(base, expo))
         if head in from_head:
             args = [build(x, depth + 1) for x in rest]
+            if head == "Mul" and sum(_digits(a) for a in args) > _MAX_DIGITS:
+                # the numbers of a product are multiplied when it is evaluated, a symbol beside them
+                # or not: 19,000 factors of 10**199 would be 3.8 million digits
+                raise AnswerError("a number in the expression is too large to check")
             value = from_head[head](*args, evaluate=_numbers(*args))
             if _digits(value) > _MAX_DIGITS:
                 raise AnswerError("a number in the expression is too large to check")

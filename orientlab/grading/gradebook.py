@@ -76,9 +76,10 @@ def _columns(conn, table: str) -> set[str]:
     return {row[1] for row in conn.execute(f"PRAGMA table_info({table})")}
 
 
-def _move_review_out(conn, added: bool) -> None:
-    """Copy the REVIEW parts of each reason into ``review`` (when the column was just ``added``),
-    and take them out of ``reason`` unless REVIEW_IN_REASON; inside the caller's transaction."""
+def _move_review_out(conn) -> None:
+    """Add the REVIEW parts of each reason to ``review`` (those it does not hold yet: an older
+    orientlab may have written some after the column was added) and take them out of ``reason``
+    unless REVIEW_IN_REASON; inside the caller's transaction."""
     rows = conn.execute("SELECT id, reason, review FROM submissions WHERE reason LIKE ?",
                         (f"%{REVIEW}%",)).fetchall()
     for sub, reason, review in rows:
@@ -86,7 +87,7 @@ def _move_review_out(conn, added: bool) -> None:
         if flags:
             conn.execute("UPDATE submissions SET reason = ?, review = ? WHERE id = ?",
                          (reason if REVIEW_IN_REASON else "; ".join(notes),
-                          "; ".join(flags) if added else review, sub))
+                          "; ".join(dict.fromkeys([*parts(review), *flags])), sub))
 
 
 def _add_review_column(conn) -> None:
@@ -95,7 +96,7 @@ def _add_review_column(conn) -> None:
     with conn:
         if "review" not in _columns(conn, "submissions"):     # not added meanwhile by another process
             conn.execute("ALTER TABLE submissions ADD COLUMN review TEXT NOT NULL DEFAULT ''")
-            _move_review_out(conn, added=True)
+            _move_review_out(conn)
 
 
 def connect(path) -> sqlite3.Connection:
@@ -112,7 +113,7 @@ def connect(path) -> sqlite3.Connection:
         _add_review_column(conn)
     elif not REVIEW_IN_REASON:
         with conn:
-            _move_review_out(conn, added=False)
+            _move_review_out(conn)
     return conn
 
 
