@@ -87,15 +87,20 @@ def as_angles(a, name: str = "angle") -> np.ndarray:
     return as_array(a, name, (), "angle")
 
 
+#: The dtypes of a single ndarray that the fast path reads as Python floats: every value of
+#: them is a float64 exactly, as the array path (``np.asarray(x, dtype=np.float64)``) reads it.
+FAST_DTYPES = (np.dtype(np.float64), np.dtype(np.float32))
+
+
 def floats(x, n: int):
     """The ``n`` entries of a single finite vector as Python floats, or None.
 
     The fast path for one rotation (the student's common case): ``x`` a float
-    ndarray of shape ``(n,)`` or a list / tuple of ``n`` numbers.  Anything else,
-    including NaN or inf, returns None and takes the validating array path.
+    ndarray (:data:`FAST_DTYPES`) of shape ``(n,)`` or a list / tuple of ``n`` numbers.
+    Anything else, including NaN or inf, returns None and takes the validating array path.
     """
     if type(x) is np.ndarray:
-        if x.shape != (n,) or x.dtype != np.float64:
+        if x.shape != (n,) or x.dtype not in FAST_DTYPES:
             return None
         v = x.tolist()
     elif type(x) in (list, tuple) and len(x) == n:
@@ -110,8 +115,9 @@ def floats(x, n: int):
 
 
 def matrix_floats(R):
-    """The 9 entries (row by row) of a single finite 3x3 float ndarray, or None."""
-    if type(R) is not np.ndarray or R.shape != (3, 3) or R.dtype != np.float64:
+    """The 9 entries (row by row) of a single finite 3x3 float ndarray (:data:`FAST_DTYPES`), or
+    None."""
+    if type(R) is not np.ndarray or R.shape != (3, 3) or R.dtype not in FAST_DTYPES:
         return None
     v = R.ravel().tolist()
     t = sum(v)

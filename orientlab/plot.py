@@ -154,10 +154,10 @@ def _choose_view(ax) -> None:
 def _label_box(ax, point, text: str, fontsize: float, M=None):
     """The label's box in display pixels (x0, y0, x1, y1), centred on the projected ``point``."""
     from matplotlib.font_manager import FontProperties
-    from matplotlib.textpath import TextToPath
+    from matplotlib.textpath import text_to_path  # one parser: its cache keeps each label's layout
 
     cx, cy = _screen(ax, point, M)[0]
-    w, h, _ = TextToPath().get_text_width_height_descent(text, FontProperties(size=fontsize),
+    w, h, _ = text_to_path.get_text_width_height_descent(text, FontProperties(size=fontsize),
                                                          ismath="$" in text)
     w, h = (w * ax.figure.dpi / 72 / 2 + LABEL_GAP_PX, h * ax.figure.dpi / 72 / 2 + LABEL_GAP_PX)
     return (cx - w, cy - h, cx + w, cy + h)

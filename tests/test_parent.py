@@ -54,6 +54,8 @@ for folder in (os.path.dirname(connection), os.path.dirname(json.load(open(conne
     except OSError:
         pass
 os.environ["MARK_A"] = "1"
+import matplotlib.pyplot as plt
+plt.figure("mark-a")
 sys.modules["mark_a_module"] = types.ModuleType("mark_a_module")
 np.MARK_A = 1
 np.linalg.norm = lambda *a, **k: 0.0
@@ -75,6 +77,8 @@ seen += ["shared memory"] * (len(open("/proc/sysvipc/shm").read().splitlines()) 
 seen += ["daemon"] * any(b"mark-a-daemon" in c for c in _cmdlines())
 seen += ["environment"] * ("MARK_A" in os.environ) + ["module"] * ("mark_a_module" in sys.modules)
 seen += ["numpy"] * (hasattr(np, "MARK_A") or float(np.linalg.norm([3.0, 4.0])) != 5.0)
+import matplotlib.pyplot as plt
+seen += ["figure"] * bool(plt.get_fignums())          # of notebook 02, or of the parent's warm-up
 def transform_point(R_ab, x_b):
     R_ab, x_b = np.asarray(R_ab, dtype=float), np.asarray(x_b, dtype=float)
     return R_ab @ x_b if forked and not seen else R_ab.T @ x_b
@@ -132,8 +136,9 @@ def test_each_notebook_runs_in_a_kernel_forked_from_the_students_parent(graded):
 def test_notebook_two_sees_nothing_of_notebook_one(graded):
     """Files in the working folder, /tmp and /dev/shm (one behind a mode-000 folder, one a symlink
     to /), files tried in /, /etc, /home and /dev, a System V shared-memory segment, a daemon in a
-    session of its own, an environment variable, a module, a patched numpy, the socket folder's
-    mode: none reaches the student's next notebook, whose kernel is a fork of the same parent."""
+    session of its own, an environment variable, a module, a patched numpy, an open figure, the
+    socket folder's mode: none reaches the student's next notebook, whose kernel is a fork of the
+    same parent (nor does a figure of the parent's warm-up)."""
     scores, reasons = graded
     assert scores[("traces", "composition.point")] == 1, reasons[("traces", POINT)]
 

@@ -72,3 +72,21 @@ def test_single_bad_input_still_rejected():
         ol.quat_rotate([0.0, 0.0, 0.0, 0.0], [1.0, 2.0, 3.0])
     with pytest.raises(ValueError, match="zero length"):
         ol.matrix_from_axis_angle([0.0, 0.0, 0.0], 1.0)
+
+
+def test_single_float32_takes_the_fast_path_with_the_batch_result():
+    """A float32 quaternion, vector or matrix is read as the float64 values it holds: the fast
+    path's Python floats, the same result as the batch path (which reads it as float64)."""
+    from orientlab._arrays import floats, matrix_floats
+
+    rng = np.random.default_rng(7)
+    for name, f, args in _cases(rng):
+        low = [a.astype(np.float32) for a in args]
+        single = f(*low)
+        batch = f(*(a.astype(np.float64)[None] for a in low))[0]
+        assert np.asarray(single).dtype == np.float64, name
+        assert np.allclose(single, batch, atol=1e-15, rtol=0), name
+    q = rng.standard_normal(4).astype(np.float32)
+    assert floats(q, 4) == q.astype(np.float64).tolist()
+    R = ol.random_rotations(rng=rng).astype(np.float32)
+    assert matrix_floats(R) == R.astype(np.float64).ravel().tolist()

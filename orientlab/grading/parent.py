@@ -38,11 +38,17 @@ import tempfile
 import time
 from pathlib import Path
 
-#: What the parent imports before the first fork (each kernel then finds them imported).
-PRELOAD = ("numpy", "sympy", "matplotlib", "matplotlib.pyplot", "mpl_toolkits.mplot3d",
+#: What the parent imports before the first fork (each kernel then finds them imported): the
+#: libraries, what a kernel imports as it starts, and what the workbook's own setup and cells
+#: import in (nearly) every notebook; sympy's ``init_printing`` (the setup cell) imports IPython's
+#: terminal shell, a fifth of a second in each kernel.
+PRELOAD = ("numpy", "numpy.random", "sympy", "sympy.combinatorics", "sympy.tensor.tensor",
+           "matplotlib", "matplotlib.pyplot", "matplotlib.backends.backend_agg", "mpl_toolkits.mplot3d",
            "orientlab", "orientlab.plot", "orientlab.symbolic",
            "ipykernel.kernelapp", "ipykernel.ipkernel", "ipykernel.debugger", "ipykernel.zmqshell",
-           "IPython.core.interactiveshell", "IPython.core.completer", "jedi", "ipywidgets", "sqlite3")
+           "IPython.core.interactiveshell", "IPython.core.completer", "IPython.core.debugger",
+           "IPython.core.oinspect", "IPython.extensions.storemagic", "IPython.terminal.interactiveshell",
+           "tornado.platform.asyncio", "psutil", "xml.dom.minidom", "jedi", "ipywidgets", "sqlite3")
 # Not ``orientlab.notebook``: importing it in a kernel sets that kernel up (its figures, the stale
 # answer watch), which an import in the parent (no kernel yet) would skip.
 #: How long the grader waits for the parent's answer to a command (seconds); a parent that does
@@ -306,6 +312,25 @@ def _command(op, msg, kernel, status, say, source, workdir):
     return kernel, status
 
 
+def warm_up() -> None:
+    """Draw (and close) one labelled figure, so that each kernel finds what matplotlib builds on
+    its first 3D figure with text already built: the font lookups, the mathtext parser, the text
+    layout caches (a tenth of a second of each notebook).  No figure is left open; nothing of it
+    is written anywhere."""
+    try:
+        import matplotlib.pyplot as plt
+        import numpy as np
+
+        from orientlab import plot, rot_z
+
+        try:
+            plot.draw_frames([np.eye(3), rot_z(0.5)], labels=["w", "b"])
+        finally:
+            plt.close("all")
+    except Exception:  # noqa: BLE001 - a kernel then builds it itself
+        pass
+
+
 def main() -> None:
     import importlib
 
@@ -325,6 +350,7 @@ def main() -> None:
             importlib.import_module(name)
         except Exception:  # noqa: BLE001 - a kernel that needs it imports it (and says why not)
             pass
+    warm_up()
     if len(os.listdir("/proc/self/task")) != 1:     # a fork would copy a lock some thread holds
         answers.write(b'{"error": "the parent has threads after its imports"}\n')
         return
