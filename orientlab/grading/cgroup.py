@@ -1,5 +1,8 @@
-"""A control group per grading kernel, where the grader may create one: a limit on the number of
-processes, on the memory and on the CPU (one core) of *all* the kernel's processes together.
+"""The control groups the grader creates where it may (root with a writable ``/sys/fs/cgroup``):
+one per student's sandbox (the pre-imported parent and the kernels it forks,
+:class:`orientlab.grading.parent.Parent`), and one per kernel that runs without it (a sandbox of
+its own, or ``--run-as``); each limits the number of processes, the memory and the CPU (one core)
+of *all* its processes together.
 
 ``RLIMIT_NPROC`` does not bind processes whose uid outside their user namespace is root (the
 usual case when an instructor's container grades as root), and ``RLIMIT_AS`` is per process, so
@@ -21,8 +24,8 @@ import time
 from pathlib import Path
 
 ROOT = Path("/sys/fs/cgroup")
-#: Each kernel, all its processes together, gets at most one CPU (a quota of one period per
-#: period): a kernel with 56 busy processes cannot take the CPU from the kernel beside it.
+#: Each group, all its processes together, gets at most one CPU (a quota of one period per
+#: period): a kernel with 56 busy processes cannot take the CPU from the student beside it.
 CPU_PERIOD_US = 100_000
 
 
@@ -36,7 +39,8 @@ def _v2_root() -> Path | None:
 
 
 class KernelGroup:
-    """The groups one kernel runs in; ``enter`` (in the child, before exec) joins them."""
+    """The groups one sandbox (a student's parent and its kernels) or one kernel runs in;
+    ``enter`` (in the child, before exec) joins them."""
 
     def __init__(self, max_processes: int, memory_mb: int):
         self.dirs: list[Path] = []
