@@ -57,3 +57,14 @@ def test_import_orientlab_works_whatever_the_order_of_its_imports():
     out = _fresh(code)
     assert out.returncode == 0, out.stderr
     assert out.stdout.strip() == "correct"
+
+
+def test_the_file_readers_live_in_files_and_are_still_importable_from_kernel():
+    """grading/files.py holds the safe file readers; scripts that import them from grading/kernel.py
+    (their old home) get the same objects."""
+    from orientlab.grading import files, kernel
+
+    for name in ("MAX_COPIED_FILE", "SCRATCH_PREFIX", "copy_data_files", "read_regular",
+                 "remove_stale_scratch", "remove_tree"):
+        assert getattr(kernel, name) is getattr(files, name), name
+    assert files.read_regular.__module__ == "orientlab.grading.files"

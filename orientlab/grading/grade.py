@@ -25,7 +25,8 @@ from ..checker.exercises import REGISTRY
 from ..checker.result import result
 from . import cgroup, gradebook, kernel
 from .exports import export_all, printable
-from .kernel import notebook_exercises, read_regular, remove_stale_scratch, run_notebook
+from .files import read_regular, remove_stale_scratch
+from .kernel import notebook_exercises, run_notebook
 from .names import alike, find, shown
 from .options import GradeOptions, GradingError, RunOptions
 from .parent import Parent
