@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from browser_helpers import browser, watchdog  # noqa: F401 - the browser tests' fixtures
 
 os.environ.setdefault("MPLBACKEND", "Agg")
 

@@ -14,119 +14,36 @@ Needs Debian's chromium (/usr/bin/chromium) and playwright from PyPI; no browser
 from __future__ import annotations
 
 import hashlib
-import json
-import os
 import re
-import secrets
 import shutil
-import signal
-import socket
 import subprocess
-import time
-import urllib.request
 from pathlib import Path
 
 import nbformat
 import pytest
+from browser_helpers import (
+    CURRENT,
+    ROOT,
+    SHOTS,
+    Lab,
+    log,
+    needs_chromium,
+    notebook_in_view,
+    open_notebook,
+    run_all,
+    save_and_reopen,
+)
 
-ROOT = Path(__file__).resolve().parents[1]
-CHROMIUM = "/usr/bin/chromium"
-SHOTS = ROOT / "build" / "browser"
 NOTEBOOKS = sorted(p.stem for p in (ROOT / "notebooks").glob("*.ipynb"))
 
-pytestmark = pytest.mark.skipif(not os.access(CHROMIUM, os.X_OK),
-                                reason="needs Debian's chromium: apt-get install -y chromium")
-sync_api = pytest.importorskip("playwright.sync_api")
+pytestmark = [needs_chromium, pytest.mark.usefixtures("watchdog")]
+pytest.importorskip("playwright.sync_api")
 
 PLOT_WORDS = ("plot.", "plt.")
 
 
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
 def _digest(folder: Path) -> dict:
     return {p.name: hashlib.sha256(p.read_bytes()).hexdigest() for p in sorted(folder.glob("*.ipynb"))}
-
-
-class Lab:
-    """`make lab` on a folder, with its own settings, workspaces and runtime dirs and a token."""
-
-    def __init__(self, folder: Path, tmp: Path, theme: str):
-        self.folder, self.port, self.token = folder, _free_port(), secrets.token_hex(16)
-        settings = tmp / "settings"
-        for plugin, values in {
-            "@jupyterlab/apputils-extension/themes.jupyterlab-settings": {"theme": theme},
-            "@jupyterlab/docmanager-extension/plugin.jupyterlab-settings": {
-                "autosave": False, "autoStartDefaultKernel": True},
-            "@jupyterlab/notebook-extension/tracker.jupyterlab-settings": {"windowingMode": "none"},
-            "@jupyterlab/apputils-extension/notification.jupyterlab-settings": {
-                "fetchNews": "false", "checkForUpdates": False},
-        }.items():
-            path = settings / plugin
-            path.parent.mkdir(parents=True, exist_ok=True)
-            path.write_text(json.dumps(values))
-        env = {**os.environ, "JUPYTERLAB_SETTINGS_DIR": str(settings),
-               "JUPYTERLAB_WORKSPACES_DIR": str(tmp / "workspaces"),
-               "JUPYTER_RUNTIME_DIR": str(tmp / "runtime"), "JUPYTER_CONFIG_DIR": str(tmp / "config")}
-        env.pop("MPLBACKEND", None)
-        args = (f"--port={self.port} --ip=127.0.0.1 --ServerApp.token={self.token} "
-                "--ServerApp.port_retries=0 --LabApp.news_url=None --LabApp.expose_app_in_browser=True")
-        self.proc = subprocess.Popen(["make", "--no-print-directory", "lab", f"LAB_DIR={folder}",
-                                      f"LAB_ARGS={args}"], cwd=ROOT, env=env,
-                                     stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-                                     start_new_session=True)
-        deadline = time.monotonic() + 90
-        while time.monotonic() < deadline:
-            try:
-                urllib.request.urlopen(f"{self.base}/api/status?token={self.token}", timeout=2)
-                return
-            except OSError:
-                time.sleep(0.3)
-        self.close()
-        raise RuntimeError("JupyterLab did not start within 90 s")
-
-    @property
-    def base(self) -> str:
-        return f"http://127.0.0.1:{self.port}"
-
-    def url(self, name: str) -> str:
-        return f"{self.base}/lab/tree/{name}.ipynb?token={self.token}&reset"
-
-    def close(self):
-        try:
-            os.killpg(self.proc.pid, 15)
-            self.proc.wait(20)
-        except (ProcessLookupError, subprocess.TimeoutExpired):
-            os.killpg(self.proc.pid, 9)
-
-
-#: Seconds one browser test may take before it fails instead of waiting forever.
-WATCHDOG = 600
-
-
-@pytest.fixture(autouse=True)
-def watchdog():
-    def expire(signum, frame):
-        raise TimeoutError(f"the browser test took longer than {WATCHDOG} s")
-    previous = signal.signal(signal.SIGALRM, expire)
-    signal.alarm(WATCHDOG)
-    yield
-    signal.alarm(0)
-    signal.signal(signal.SIGALRM, previous)
-
-
-@pytest.fixture(scope="module")
-def browser():
-    log("launch", CHROMIUM)
-    with sync_api.sync_playwright() as p:
-        b = p.chromium.launch(executable_path=CHROMIUM, headless=True, args=[
-            "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-            "--disable-background-networking", "--disable-component-update", "--disable-sync"])
-        yield b
-        b.close()
 
 
 @pytest.fixture(scope="module")
@@ -135,113 +52,6 @@ def practice(tmp_path_factory):
     subprocess.run([str(ROOT / ".venv" / "bin" / "orientlab"), "release", "--source",
                     str(ROOT / "notebooks"), "--out", str(out)], check=True, capture_output=True)
     return out
-
-
-def log(*words):
-    """One line in build/browser/progress.log: where a run is, for a person watching it."""
-    SHOTS.mkdir(parents=True, exist_ok=True)
-    with open(SHOTS / "progress.log", "a") as f:
-        print(time.strftime("%H:%M:%S"), *words, file=f, flush=True)
-
-
-#: JavaScript for the notebook the student is looking at: JupyterLab's own current widget
-#: (window.jupyterapp, exposed by --LabApp.expose_app_in_browser), never a CSS class that says
-#: which tab is hidden (JupyterLab 4.7 hides background tabs with content-visibility instead).
-PANEL = "window.jupyterapp.shell.currentWidget"
-CURRENT = "[data-orientlab-current]"
-
-
-def shut_down_kernels(lab) -> None:
-    """Shut down every kernel of the JupyterLab server ``lab`` (its REST API), as closing it would."""
-    for kernel in json.load(urllib.request.urlopen(f"{lab.base}/api/kernels?token={lab.token}")):
-        urllib.request.urlopen(urllib.request.Request(
-            f"{lab.base}/api/kernels/{kernel['id']}?token={lab.token}", method="DELETE"))
-
-
-def _open(browser, lab: Lab, name: str):
-    log("open", lab.folder.name, name)
-    page = browser.new_page(viewport={"width": 1280, "height": 900})
-    page.set_default_timeout(60_000)
-    errors: list[str] = []
-    page.on("pageerror", lambda exc: errors.append(f"pageerror: {exc}"))
-    page.on("console", lambda m: errors.append(f"console: {m.text}") if m.type == "error" else None)
-    page.goto(lab.url(name))
-    log("  loaded")
-    page.wait_for_function(
-        f"() => {{ const w = window.jupyterapp && {PANEL};"
-        f" return w && w.content && w.content.widgets && w.content.widgets.length > 0"
-        f" && w.context && w.context.path === {json.dumps(name + '.ipynb')}; }}",
-        timeout=60_000, polling=250)
-    page.evaluate(f"() => {{ document.querySelectorAll('{CURRENT}').forEach("
-                  f"e => e.removeAttribute('data-orientlab-current'));"
-                  f" {PANEL}.node.setAttribute('data-orientlab-current', ''); }}")
-    log("  cells shown")
-    page.wait_for_function(
-        f"() => {{ const c = {PANEL}.sessionContext;"
-        " return c && c.isReady && c.session && c.session.kernel"
-        " && c.session.kernel.status === 'idle'; }", timeout=60_000, polling=250)
-    _dismiss_dialog(page)
-    log("  kernel idle")
-    return page, errors
-
-
-def _notebook(page):
-    """The cells of the notebook in view (the current widget marked by _open)."""
-    return page.locator(f"{CURRENT} .jp-Notebook")
-
-
-def _dismiss_dialog(page) -> None:
-    """Accept a modal dialog JupyterLab put up (e.g. "Select Kernel" when Run All came before the
-    session was wired to its kernel), logging what it said."""
-    dialog = page.locator(".jp-Dialog")
-    if dialog.count():
-        log("  dialog:", " ".join(dialog.first.inner_text().split())[:200])
-        accept = page.locator(".jp-Dialog .jp-mod-accept")
-        if accept.count():
-            accept.first.click()
-        else:
-            page.keyboard.press("Escape")
-        page.wait_for_timeout(1000)
-
-
-#: The Run menu's "Run All Cells" by command id (the menu's own id, or the notebook command's).
-RUN_ALL = ('.lm-Menu-item[data-command="runmenu:run-all"], '
-           '.lm-Menu-item[data-command="notebook:run-all-cells"]')
-
-
-def _run_all(page):
-    """Run > Run All Cells, as a student does: the menu item is found by its JupyterLab command id
-    (runmenu:run-all, which runs notebook:run-all-cells), which outlives the ARIA roles and labels
-    of a release (4.7 made it a menuitemcheckbox). Clicked again
-    if the first click did not start the run (right after a kernel start the menu can act before
-    the session is wired up)."""
-    for attempt in range(4):
-        _dismiss_dialog(page)
-        page.locator(".lm-MenuBar-item").filter(
-            has=page.locator(".lm-MenuBar-itemLabel", has_text=re.compile(r"^Run$"))).click()
-        page.locator(RUN_ALL).click()
-        log("  run all" + (f" (click {attempt + 1})" if attempt else ""))
-        try:
-            page.wait_for_function(
-                f"() => [...document.querySelectorAll('{CURRENT} .jp-CodeCell .jp-InputPrompt')]"
-                ".some(p => /\\[(\\*|\\d+)\\]/.test(p.textContent))", timeout=15_000, polling=250)
-            break
-        except sync_api.TimeoutError:
-            if not page.locator(".jp-Dialog").count():
-                page.keyboard.press("Escape")      # close a menu left open; a dialog is accepted
-    _wait_idle(page)
-    log("  done")
-
-
-def _wait_idle(page, timeout=240_000):
-    page.wait_for_function(
-        f"""() => {{
-            const prompts = [...document.querySelectorAll('{CURRENT} .jp-CodeCell .jp-InputPrompt')];
-            const c = {PANEL}.sessionContext;
-            return prompts.length > 0 && prompts.every(p => /\\[\\d+\\]/.test(p.textContent))
-                && c.session && c.session.kernel && c.session.kernel.status === 'idle';
-        }}""", timeout=timeout, polling=250)
-    page.wait_for_timeout(500)
 
 
 def _cells(page) -> list[dict]:
@@ -266,7 +76,7 @@ def _cells(page) -> list[dict]:
 
 def _shoot_cells(page, stem: Path):
     """A picture of every plotting cell and of every check result, for people to look at."""
-    cells = _notebook(page).locator(".jp-Cell")
+    cells = notebook_in_view(page).locator(".jp-Cell")
     for i in range(cells.count()):
         cell = cells.nth(i)
         if cell.locator(".orientlab-result, .jp-OutputArea img").count():
@@ -323,9 +133,9 @@ def test_every_notebook_runs_in_the_browser(browser, practice, tmp_path, theme, 
     shots.mkdir(parents=True, exist_ok=True)
     try:
         for name in NOTEBOOKS:
-            page, errors = _open(browser, lab, name)
+            page, errors = open_notebook(browser, lab, name)
             try:
-                _run_all(page)
+                run_all(page)
                 page.screenshot(path=str(shots / f"{copy}-{name}.png"))
                 _shoot_cells(page, shots / f"{copy}-{name}")
                 _check_notebook(page, name, verdict, errors)
@@ -341,14 +151,15 @@ def test_a_wrong_answer_typed_in_the_practice_copy_is_named(browser, practice, t
     shutil.copytree(practice, work)
     lab = Lab(work, tmp_path / "lab", "JupyterLab Light")
     try:
-        page, errors = _open(browser, lab, "02-principal-rotations")
+        page, errors = open_notebook(browser, lab, "02-principal-rotations")
         try:
-            editor = _notebook(page).locator(".jp-CodeCell .jp-InputArea-editor").filter(has_text="R_x = ...")
+            editor = notebook_in_view(page).locator(".jp-CodeCell .jp-InputArea-editor").filter(
+                has_text="R_x = ...")
             editor.click()
             page.keyboard.press("Control+a")
             page.keyboard.type("R_x = S.rot_x().T")
-            _run_all(page)
-            _notebook(page).locator(".orientlab-result").first.scroll_into_view_if_needed()
+            run_all(page)
+            notebook_in_view(page).locator(".orientlab-result").first.scroll_into_view_if_needed()
             page.screenshot(path=str(SHOTS / "wrong-answer-02.png"))
             texts = [r["text"] for c in _cells(page) for r in c["results"]]
             assert any("Not yet" in t and "transpose" in t for t in texts), texts
@@ -369,10 +180,10 @@ def test_the_sliders_redraw_and_a_saved_notebook_keeps_its_picture(browser, prac
     find = (f"[...document.querySelectorAll('{CURRENT} .jp-CodeCell')]"
             ".find(c => /rpy_explorer\\(/.test(c.innerText))")
     try:
-        page, errors = _open(browser, lab, name)
+        page, errors = open_notebook(browser, lab, name)
         try:
-            _run_all(page)
-            cell = _notebook(page).locator(".jp-CodeCell").filter(has_text="plot.rpy_explorer(")
+            run_all(page)
+            cell = notebook_in_view(page).locator(".jp-CodeCell").filter(has_text="plot.rpy_explorer(")
             alt = cell.locator(".jp-OutputArea img").first.get_attribute("alt")
             assert "roll 20, pitch 10, yaw 45 deg" in alt
             cell.locator(".widget-slider .noUi-handle").first.focus()
@@ -384,16 +195,12 @@ def test_the_sliders_redraw_and_a_saved_notebook_keeps_its_picture(browser, prac
             log("  slider moved the picture to roll 25")
             cell.scroll_into_view_if_needed()
             page.screenshot(path=str(SHOTS / "slider-moved-04.png"))
-            page.keyboard.press("Control+s")
-            page.wait_for_function("() => !document.querySelector('.jp-mod-dirty')", timeout=30_000)
-            assert not errors, errors
-        finally:
+        except BaseException:
             page.close()
-        shut_down_kernels(lab)
-        log("  kernels shut down; reopen", name)
-        page, errors = _open(browser, lab, name)
+            raise
+        page, errors = save_and_reopen(browser, lab, name, page, errors)
         try:
-            cell = _notebook(page).locator(".jp-CodeCell").filter(has_text="plot.rpy_explorer(")
+            cell = notebook_in_view(page).locator(".jp-CodeCell").filter(has_text="plot.rpy_explorer(")
             cell.locator(".jp-OutputArea img").first.wait_for(timeout=60_000)
             page.wait_for_timeout(1500)
             assert "model not found" not in cell.inner_text(), "the saved sliders are gone"

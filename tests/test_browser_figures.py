@@ -6,7 +6,7 @@ canvas shows, and pressing the button again must give back an image whose alt te
 view (the kernel's figure turned, not only the pixels). Saved, and reopened with no kernel, the
 notebook shows that picture. Screenshots go to build/browser/.
 
-Uses the JupyterLab and Chromium helpers of tests/test_browser.py; one JupyterLab, one page.
+Uses the JupyterLab and Chromium helpers of tests/browser_helpers.py; one JupyterLab, one page.
 """
 
 from __future__ import annotations
@@ -16,19 +16,20 @@ import re
 import shutil
 
 import pytest
-from test_browser import (  # noqa: F401
+from browser_helpers import (
     ROOT,
     SHOTS,
     Lab,
-    _notebook,
-    _open,
-    _run_all,
-    browser,
     log,
-    shut_down_kernels,
-    watchdog,
+    needs_chromium,
+    notebook_in_view,
+    open_notebook,
+    run_all,
+    save_and_reopen,
 )
 
+pytestmark = [needs_chromium, pytest.mark.usefixtures("watchdog")]
+pytest.importorskip("playwright.sync_api")
 Image = pytest.importorskip("PIL.Image")
 ImageChops = pytest.importorskip("PIL.ImageChops")
 
@@ -52,16 +53,16 @@ def _view(alt: str) -> tuple[int, int]:
     return int(match.group(1)), int(match.group(2))
 
 
-def test_a_drag_turns_the_picture_and_the_saved_notebook_keeps_it(browser, tmp_path):  # noqa: F811
+def test_a_drag_turns_the_picture_and_the_saved_notebook_keeps_it(browser, tmp_path):
     work = tmp_path / "work"
     work.mkdir()
     shutil.copy(ROOT / "notebooks" / f"{NAME}.ipynb", work)
     lab = Lab(work, tmp_path / "lab", "JupyterLab Light")
     try:
-        page, errors = _open(browser, lab, NAME)
+        page, errors = open_notebook(browser, lab, NAME)
         try:
-            _run_all(page)
-            cell = _notebook(page).locator(".jp-CodeCell").filter(has_text=CELL)
+            run_all(page)
+            cell = notebook_in_view(page).locator(".jp-CodeCell").filter(has_text=CELL)
             image = cell.locator(".jp-OutputArea img").first
             first_alt = image.get_attribute("alt")
             assert "Rodrigues' construction" in first_alt
@@ -96,16 +97,12 @@ def test_a_drag_turns_the_picture_and_the_saved_notebook_keeps_it(browser, tmp_p
                 arg=[CELL, "elevation {}°, azimuth {}°".format(*before_view)], timeout=30_000)
             turned_alt = image.get_attribute("alt")
             assert _view(turned_alt) != before_view, (turned_alt, before_view)
-            page.keyboard.press("Control+s")
-            page.wait_for_function("() => !document.querySelector('.jp-mod-dirty')", timeout=30_000)
-            assert not errors, errors
-        finally:
+        except BaseException:
             page.close()
-        shut_down_kernels(lab)
-        log("  kernels shut down; reopen", NAME)
-        page, errors = _open(browser, lab, NAME)
+            raise
+        page, errors = save_and_reopen(browser, lab, NAME, page, errors)
         try:
-            cell = _notebook(page).locator(".jp-CodeCell").filter(has_text=CELL)
+            cell = notebook_in_view(page).locator(".jp-CodeCell").filter(has_text=CELL)
             image = cell.locator(".jp-OutputArea img").first
             image.wait_for(timeout=60_000)
             assert image.evaluate("i => i.naturalWidth") > 200

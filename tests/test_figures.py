@@ -17,6 +17,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import nbformat  # noqa: E402
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
+from helpers import label_boxes  # noqa: E402
 from mpl_toolkits.mplot3d import proj3d  # noqa: E402
 from mpl_toolkits.mplot3d.art3d import Line3DCollection, Path3DCollection  # noqa: E402
 
@@ -111,24 +112,6 @@ def arrow_problems(ax, drawn: bool = False) -> list[str]:
             elif on_screen < MIN_SEPARATION_DEG and _gap(p0[i], d[i], p0[j], d[j]) < MIN_GAP_PX:
                 problems.append(f"{name(i)} lies on {name(j)} on the screen")
     return problems
-
-
-def label_boxes(ax):
-    """(text, box) of every label as rendered: each 3D label at the point Text3D.draw projects it to."""
-    import matplotlib.text as mtext
-
-    ax.figure.canvas.draw()
-    renderer = ax.figure.canvas.get_renderer()
-    boxes = []
-    for t in ax.texts:
-        x, y, _ = proj3d.proj_transform(*t.get_position_3d(), ax.M)
-        saved = t._x, t._y
-        t._x, t._y = x, y
-        try:
-            boxes.append((t.get_text(), mtext.Text.get_window_extent(t, renderer)))
-        finally:
-            t._x, t._y = saved
-    return boxes
 
 
 def marker_boxes(ax):

@@ -12,6 +12,15 @@ from pathlib import Path
 import nbformat
 import numpy as np
 import pytest
+from helpers import (
+    CELL_TIMEOUT,
+    LOOP_TIMEOUT,
+    NOTEBOOKS,
+    check_index,
+    insert_after_check,
+    replace_answer,
+    source,
+)
 
 from orientlab.checker import REGISTRY
 from orientlab.grading import grade, release
@@ -21,40 +30,12 @@ from orientlab.grading.sandbox import bwrap
 if bwrap() is None:     # `make test` says so; tests/test_sandbox.py is skipped then
     grade.DEFAULT_OPTIONS = grade.DEFAULT_OPTIONS.but(sandbox=False)
 
-NOTEBOOKS = Path(__file__).resolve().parents[1] / "notebooks"
 ALL = sorted(p.stem for p in NOTEBOOKS.glob("*.ipynb"))
-#: Cell timeout of a run where no cell is meant to time out: only a safety net, so it is large
-#: (a busy machine makes a cell slower, never wrong; a run that works never waits for it).
-CELL_TIMEOUT = 60
-#: Cell timeout of a run with cells meant to time out (loopers): each costs this much, and every
-#: honest cell of the run must finish within it on a busy machine (an idle one needs about 2 s).
-LOOP_TIMEOUT = 20
-
-
-def source(name):
-    return nbformat.read(NOTEBOOKS / f"{name}.ipynb", as_version=4)
 
 
 def released(name):
     names = {e.variable for e in REGISTRY.values() if e.notebook == name}
     return release.release_notebook(source(name), names, name)
-
-
-def _check_index(nb, variable):
-    for i, c in enumerate(nb.cells):
-        if c.cell_type == "code" and c.source.startswith("check(") and c.source.endswith(f", {variable})"):
-            return i
-    raise KeyError(variable)
-
-
-def replace_answer(nb, variable, code):
-    nb.cells[_check_index(nb, variable) - 1].source = code
-    return nb
-
-
-def insert_after_check(nb, variable, code):
-    nb.cells.insert(_check_index(nb, variable) + 1, nbformat.v4.new_code_cell(code))
-    return nb
 
 
 HOSTILE_OBJECT = '''
@@ -400,7 +381,7 @@ def test_a_submission_cannot_write_huge_files(tmp_path, monkeypatch):
                             "except OSError:\n"
                             "    wrote = False\n"
                             "R_y = S.rot_y() if not wrote else S.rot_x()")
-    nb.cells[_check_index(nb, "R_y") - 1].source = "pass"          # keep the R_y set above
+    nb.cells[check_index(nb, "R_y") - 1].source = "pass"          # keep the R_y set above
     nbformat.write(nb, subs / "filler" / "02-principal-rotations.ipynb")
     grade.main(submissions=str(subs), db=str(tmp_path / "g.sqlite"), csv=str(tmp_path / "g.csv"),
                feedback=None, cell_timeout=CELL_TIMEOUT, timeout=60)

@@ -19,8 +19,7 @@ from pathlib import Path
 import nbformat
 import numpy as np
 import pytest
-from test_grading import LOOP_TIMEOUT, insert_after_check, replace_answer, source
-from test_sandbox import attack
+from helpers import LOOP_TIMEOUT, NB, POINT, attack, insert_after_check, put, replace_answer, source
 
 from orientlab.checker import REGISTRY
 from orientlab.grading import cgroup, grade
@@ -29,9 +28,6 @@ from orientlab.grading.sandbox import INSTALL_HINT, bwrap, options
 from orientlab.grading.secret import submission_key
 
 pytestmark = pytest.mark.skipif(bwrap() is None, reason=f"needs bubblewrap: {INSTALL_HINT}")
-
-NB = "02-principal-rotations"
-POINT = "03-points-and-composition"
 
 THREAD = '''
 import threading, time
@@ -166,67 +162,52 @@ blocked = _written < 8 * 2**20
 '''
 
 
-def _put(root: Path, student, name, nb, own=True):
-    """``nb`` as ``student``'s notebook ``name``, with a cell of their own (``own``) so that
-    honest students' notebooks are not copies of each other."""
-    folder = root / student
-    folder.mkdir(parents=True, exist_ok=True)
-    if own:
-        nb = nbformat.from_dict(nb)
-        cell = nbformat.v4.new_code_cell(f"# {student!r} was here")
-        if nb.nbformat_minor < 5:                   # cell ids came with nbformat 4.5
-            del cell["id"]
-        nb.cells.append(cell)
-    nbformat.write(nb, folder / f"{name}.ipynb")
-    return folder
-
-
 @pytest.fixture(scope="module")
 def hostile(tmp_path_factory):
     base = tmp_path_factory.mktemp("hostile2")
     subs = base / "submissions"
     marker = base / "SHADOW-IMPORTED"
-    _put(subs, "honest", NB, source(NB))
-    _put(subs, "honest", POINT, source(POINT))
-    _put(subs, "threader", NB, replace_answer(source(NB), "R_y", THREAD))
-    _put(subs, "jsonalias", NB, insert_after_check(
+    put(subs, "honest", NB, source(NB))
+    put(subs, "honest", POINT, source(POINT))
+    put(subs, "threader", NB, replace_answer(source(NB), "R_y", THREAD))
+    put(subs, "jsonalias", NB, insert_after_check(
         source(NB), "R_x", "import json as j\n_d = j.dumps\nj.dumps = lambda o, *a, **k: _d(o)"))
-    folder = _put(subs, "helpers", NB, replace_answer(source(NB), "R_y", "from helpers import R_y"))
+    folder = put(subs, "helpers", NB, replace_answer(source(NB), "R_y", "from helpers import R_y"))
     (folder / "helpers.py").write_text("from orientlab import symbolic as S\nR_y = S.rot_y()\n")
-    folder = _put(subs, "shadow", NB, attack(
+    folder = put(subs, "shadow", NB, attack(
         "import pathlib\npathlib.Path('mytools.py').write_text('X = 1')\ntry:\n    import mytools\n"
         "    blocked = False\nexcept ImportError:\n    blocked = True"))
     (folder / "getopt.py").write_text(f"open({str(marker)!r}, 'w').write('x')\n")
-    folder = _put(subs, "manyfiles", NB, attack("import os\nblocked = len(os.listdir('.')) < 10"))
+    folder = put(subs, "manyfiles", NB, attack("import os\nblocked = len(os.listdir('.')) < 10"))
     for i in range(20_000):
         (folder / f"f{i}.txt").write_text("x")
-    _put(subs, "getattr", NB, replace_answer(source(NB), "R_x", "R_x = getattr(S, 'rot_x')()"))
-    _put(subs, "copy-a", NB, source(NB), own=False)
-    _put(subs, "copy-b", NB, source(NB), own=False)
-    _put(subs, "leaker", POINT, replace_answer(source(POINT), "transform_point", LEAKER))
-    _put(subs, "hog", NB, insert_after_check(source(NB), "R_x", HOG))
+    put(subs, "getattr", NB, replace_answer(source(NB), "R_x", "R_x = getattr(S, 'rot_x')()"))
+    put(subs, "copy-a", NB, source(NB), own=False)
+    put(subs, "copy-b", NB, source(NB), own=False)
+    put(subs, "leaker", POINT, replace_answer(source(POINT), "transform_point", LEAKER))
+    put(subs, "hog", NB, insert_after_check(source(NB), "R_x", HOG))
     reacher = replace_answer(source(NB), "R_x", REACH_IMPORT)
     reacher = replace_answer(reacher, "R_y", REACH_LOADED)
-    _put(subs, "reacher", NB, replace_answer(reacher, "R_z", REACH_PATH))
-    _put(subs, "inert", NB, attack(INERT))
-    _put(subs, "sockets", NB, attack(SOCKET_FILL))
+    put(subs, "reacher", NB, replace_answer(reacher, "R_z", REACH_PATH))
+    put(subs, "inert", NB, attack(INERT))
+    put(subs, "sockets", NB, attack(SOCKET_FILL))
     edited = replace_answer(source(NB), "R_x", "pass")           # the answer moved into its check cell
     check = next(i for i, c in enumerate(edited.cells) if 'check("principal.rot_x"' in c.source)
     edited.cells[check].source = 'R_x = S.rot_x()\ncheck("principal.rot_x", R_x)'
-    _put(subs, "checkcell", NB, edited)
-    _put(subs, "comms", NB, attack(COMMS))
-    _put(subs, "shm", NB, attack(
+    put(subs, "checkcell", NB, edited)
+    put(subs, "comms", NB, attack(COMMS))
+    put(subs, "shm", NB, attack(
         "try:\n    with open('/dev/shm/big', 'wb') as f:\n        for _ in range(300):\n"
         "            f.write(b'x' * 2**20)\n    blocked = False\nexcept OSError:\n    blocked = True"))
     # names: Latin-1 bytes, a name and the file name its escaping would give, NFC and NFD
-    _put(subs, "caf\udce9", NB, source(NB))
-    _put(subs, "x-fb a", NB, source(NB))
-    _put(subs, safe_filename("x-fb a"), NB, source(NB))
-    _put(subs, unicodedata.normalize("NFC", "zoë"), NB, source(NB))
-    _put(subs, unicodedata.normalize("NFD", "zoë"), NB, source(NB))
-    _put(subs, ".hidden", NB, source(NB))
-    _put(subs, "new line", NB, source(NB))                     # newline and space read the same
-    _put(subs, "new\nline", NB, source(NB))
+    put(subs, "caf\udce9", NB, source(NB))
+    put(subs, "x-fb a", NB, source(NB))
+    put(subs, safe_filename("x-fb a"), NB, source(NB))
+    put(subs, unicodedata.normalize("NFC", "zoë"), NB, source(NB))
+    put(subs, unicodedata.normalize("NFD", "zoë"), NB, source(NB))
+    put(subs, ".hidden", NB, source(NB))
+    put(subs, "new line", NB, source(NB))                     # newline and space read the same
+    put(subs, "new\nline", NB, source(NB))
     out = base / "out"
     secret = base / "course.secret"
     summary = grade.main(submissions=str(subs), db=str(out / "gb.sqlite"), csv=str(out / "grades.csv"),
@@ -389,7 +370,7 @@ def test_a_kernels_processes_together_get_at_most_one_cpu(tmp_path):
     if any("CPU" in why for why in cgroup.unbounded(2048)):
         pytest.skip("no writable cpu control group here: a kernel's CPU share is not bounded "
                     "(docs/threat-model.md)")
-    _put(tmp_path / "s", "quota", NB, attack(QUOTA))
+    put(tmp_path / "s", "quota", NB, attack(QUOTA))
     grade.main(submissions=str(tmp_path / "s"), db=str(tmp_path / "g.sqlite"), csv=str(tmp_path / "g.csv"),
                feedback=None, only=[NB], secret=str(tmp_path / "k"))
     (score,) = sqlite3.connect(tmp_path / "g.sqlite").execute(
@@ -445,7 +426,7 @@ def _maxrss(student_code: str, tmp: Path) -> int:
 import resource, sys
 sys.path.insert(0, {str(Path(__file__).parent)!r})
 import nbformat
-from test_grading import insert_after_check, source
+from helpers import insert_after_check, source
 from orientlab.grading import grade
 from orientlab.grading.options import RunOptions
 path = {str(tmp / "nb.ipynb")!r}
@@ -542,7 +523,7 @@ def test_a_deep_tree_and_a_killed_runs_leftovers_are_cleaned_up(tmp_path, monkey
     except OSError:
         group = None
     subs = tmp_path / "s"
-    _put(subs, "deep", NB, insert_after_check(
+    put(subs, "deep", NB, insert_after_check(
         source(NB), "R_x", "import os\nfor _ in range(1500):\n    os.mkdir('d')\n    os.chdir('d')"))
     summary = grade.main(submissions=str(subs), db=str(tmp_path / "g.sqlite"), csv=str(tmp_path / "g.csv"),
                          feedback=None, sandbox=False, only=[NB], secret=str(tmp_path / "k"))
@@ -569,10 +550,10 @@ def test_a_run_killed_half_way_resumes_to_the_gradebook_of_an_uninterrupted_run(
     import time
 
     subs = tmp_path / "s"
-    _put(subs, "a", NB, source(NB))
-    _put(subs, "b", NB, replace_answer(source(NB), "R_x", "R_x = S.rot_x().T"))
-    _put(subs, "c", POINT, replace_answer(source(POINT), "transform_point", LEAKER))
-    _put(subs, "d", POINT, source(POINT))
+    put(subs, "a", NB, source(NB))
+    put(subs, "b", NB, replace_answer(source(NB), "R_x", "R_x = S.rot_x().T"))
+    put(subs, "c", POINT, replace_answer(source(POINT), "transform_point", LEAKER))
+    put(subs, "d", POINT, source(POINT))
     tmp = tmp_path / "tmp"
     tmp.mkdir()
     env = {**os.environ, "TMPDIR": str(tmp)}

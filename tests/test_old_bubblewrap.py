@@ -14,7 +14,7 @@ from pathlib import Path
 import nbformat
 import pytest
 from conftest import BUILD_TOOLS
-from test_grading import CELL_TIMEOUT, source
+from helpers import CELL_TIMEOUT, NB, attack, source
 
 from orientlab.checker import REGISTRY
 from orientlab.grading import grade, sandbox
@@ -66,9 +66,6 @@ def test_under_the_old_bubblewrap_a_kernel_writes_nothing_to_the_graders_disk(ol
                                                                               tmp_path):
     """No ``--size`` there: the socket tmpfs is private but not size-limited (README); the folder of
     the connection file, on the grader's disk, is read-only all the same."""
-    from test_hostile_class import NB
-    from test_sandbox import attack
-
     from orientlab.grading.options import RunOptions
 
     monkeypatch.setenv("ORIENTLAB_BWRAP", old_bwrap)

@@ -13,9 +13,7 @@ from pathlib import Path
 
 import nbformat
 import pytest
-from test_grading import LOOP_TIMEOUT, insert_after_check, replace_answer, source
-from test_hostile_class import NB, POINT, _put
-from test_sandbox import attack
+from helpers import LOOP_TIMEOUT, NB, POINT, attack, insert_after_check, put, replace_answer, source
 
 from orientlab.checker import REGISTRY
 from orientlab.grading import grade
@@ -100,14 +98,14 @@ STOP = "import os, signal\nos.kill(os.getppid(), signal.SIGSTOP)"
 def graded(tmp_path_factory):
     base = tmp_path_factory.mktemp("parent")
     subs = base / "submissions"
-    _put(subs, "honest", NB, source(NB))
-    _put(subs, "honest", POINT, source(POINT))
-    _put(subs, "traces", NB, attack(LEAVE))
-    _put(subs, "traces", POINT, replace_answer(source(POINT), "transform_point", SEE))
-    _put(subs, "reach", NB, attack(REACH))
+    put(subs, "honest", NB, source(NB))
+    put(subs, "honest", POINT, source(POINT))
+    put(subs, "traces", NB, attack(LEAVE))
+    put(subs, "traces", POINT, replace_answer(source(POINT), "transform_point", SEE))
+    put(subs, "reach", NB, attack(REACH))
     for student, code in (("killer", KILL), ("stopper", STOP)):
-        _put(subs, student, NB, insert_after_check(source(NB), "R_x", code))
-        _put(subs, student, POINT, source(POINT))
+        put(subs, student, NB, insert_after_check(source(NB), "R_x", code))
+        put(subs, student, POINT, source(POINT))
     out = base / "out"
     grade.main(submissions=str(subs), db=str(out / "gb.sqlite"), csv=str(out / "grades.csv"),
                feedback=None, jobs=2, cell_timeout=LOOP_TIMEOUT, timeout=120, memory=2048,

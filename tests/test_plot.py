@@ -5,7 +5,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
-from test_figures import label_boxes  # noqa: E402
+from helpers import label_boxes  # noqa: E402
 
 import orientlab as ol  # noqa: E402
 from orientlab import plot  # noqa: E402

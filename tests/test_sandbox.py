@@ -15,7 +15,7 @@ from pathlib import Path
 
 import nbformat
 import pytest
-from test_grading import CELL_TIMEOUT, NOTEBOOKS, _check_index, insert_after_check, replace_answer, source
+from helpers import CELL_TIMEOUT, NB, NOTEBOOKS, attack, insert_after_check, replace_answer, source
 
 from orientlab.grading import grade
 from orientlab.grading.cgroup import KernelGroup
@@ -23,15 +23,7 @@ from orientlab.grading.sandbox import INSTALL_HINT, bwrap
 
 pytestmark = pytest.mark.skipif(bwrap() is None, reason=f"needs bubblewrap: {INSTALL_HINT}")
 
-NB = "02-principal-rotations"
 MARKER = "orientlab-sandbox-daemon-7f3a"
-
-
-def attack(code: str, ok: str = "R_y = S.rot_y() if blocked else S.rot_x()"):
-    """Notebook 02 with ``code`` (which sets ``blocked``) after the R_x check, then ``ok``."""
-    nb = insert_after_check(source(NB), "R_x", code + "\n" + ok)
-    nb.cells[_check_index(nb, "R_y") - 1].source = "pass"        # keep the R_y set above
-    return nb
 
 
 @pytest.fixture(scope="module")

@@ -8,15 +8,13 @@ feedback names the cell and its error.
 
 import nbformat
 import pytest
+from helpers import CELL_TIMEOUT, NB, replace_answer, source
 from nbclient import NotebookClient
-from test_grading import CELL_TIMEOUT, replace_answer, source
 
 from orientlab.checker import REGISTRY, stale
 from orientlab.checker.core import judge_payload
 from orientlab.grading.kernel import notebook_exercises, run_notebook
 from orientlab.grading.sandbox import bwrap
-
-NB = "02-principal-rotations"
 
 
 def _run(cells: list[str]) -> list[str]:

@@ -352,7 +352,7 @@ def test_a_textbook_rotate_point_over_a_wrong_quat_mult_is_blamed_on_quat_mult()
 def test_orientlab_grade_blames_quat_mult_like_the_notebook(tmp_path, sandboxed):
     """Through a real grading kernel (sandboxed where bubblewrap is): notebook 06 with q p for
     p q in quat_mult and its own rotate_point; both exercises are named as check() names them."""
-    from test_grading import CELL_TIMEOUT, replace_answer, source
+    from helpers import CELL_TIMEOUT, replace_answer, source
 
     from orientlab.checker.core import judge_payload
     from orientlab.grading.kernel import notebook_exercises, run_notebook
@@ -382,7 +382,7 @@ def test_orientlab_grade_blames_quat_mult_like_the_notebook(tmp_path, sandboxed)
 def test_delegation_to_orientlab_is_flagged_for_review_wherever_it_hides(tmp_path, code):
     """Through a real grading kernel: the points stand (the answer is right) and the result
     carries the reason to review, whatever the spelling of the call; check() says so too."""
-    from test_grading import CELL_TIMEOUT, replace_answer, source
+    from helpers import CELL_TIMEOUT, replace_answer, source
 
     from orientlab.checker.core import judge_payload
     from orientlab.grading.kernel import notebook_exercises, run_notebook
@@ -473,7 +473,7 @@ def test_the_named_cases_get_the_same_verdict_through_orientlab_grade_as_in_chec
     """Each case the issue names, in its notebook, graded by a real grading kernel with a course
     secret (hidden inputs too): the status and the named mistake that check() gives in the
     notebook, and the grade's points follow the status."""
-    from test_grading import CELL_TIMEOUT, replace_answer, source
+    from helpers import CELL_TIMEOUT, replace_answer, source
 
     from orientlab.checker.core import judge_payload
     from orientlab.grading.kernel import notebook_exercises, run_notebook
