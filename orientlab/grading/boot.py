@@ -13,6 +13,8 @@ import resource
 import shutil
 import sys
 
+from .limits import KernelLimits
+
 
 def _limit(which, value):
     try:
@@ -23,17 +25,12 @@ def _limit(which, value):
 
 
 def apply_limits() -> None:
-    """The limits the sandbox's environment names (``ORIENTLAB_BOOT_*``, removed from it): address
-    space per process, processes, file size; no core dumps, no POSIX message queues."""
-    memory_mb = int(os.environ.pop("ORIENTLAB_BOOT_MEMORY_MB", "0") or 0)
-    nproc = int(os.environ.pop("ORIENTLAB_BOOT_NPROC", "64"))
-    fsize = int(os.environ.pop("ORIENTLAB_BOOT_FSIZE", str(512 * 1024 * 1024)))
-    if memory_mb:
-        _limit(resource.RLIMIT_AS, memory_mb * 1024 * 1024)
-    _limit(resource.RLIMIT_NPROC, nproc)
-    _limit(resource.RLIMIT_CORE, 0)
-    _limit(resource.RLIMIT_FSIZE, fsize)
-    _limit(resource.RLIMIT_MSGQUEUE, 0)   # POSIX message queues outlive a kernel, unseen: none
+    """The limits the sandbox's environment names (``ORIENTLAB_BOOT_*``, removed from it:
+    :meth:`KernelLimits.from_environment`): address space per process, processes, file size; no
+    core dumps, no POSIX message queues (:meth:`KernelLimits.rlimits`). Each is lowered to the hard
+    limit the sandbox already has where it cannot be set."""
+    for which, value in KernelLimits.from_environment().rlimits(own_uid=True, sandboxed=True):
+        _limit(which, value)
 
 
 def become_kernel(kernel_args: list[str], workdir: str) -> None:

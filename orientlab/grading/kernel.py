@@ -52,11 +52,10 @@ from .files import (  # noqa: F401 - the readers' old home: still importable fro
     remove_stale_scratch,
     remove_tree,
 )
+from .limits import MAX_FILE_BYTES, KernelLimits
 from .parent import Parent, ParentGone, _ns_pid, in_sandbox
 from .sandbox import MAX_PROCESSES, SOCKETS, reachable, sandbox_argv
 
-#: Largest file a kernel may write (bytes): a submission cannot fill the disk with one file.
-MAX_FILE_BYTES = 512 * 1024 * 1024
 #: Largest JSON payload accepted from a kernel (bytes).
 MAX_PAYLOAD = 8_000_000
 #: Output kept from the extraction cell; student cells keep none.
@@ -459,17 +458,17 @@ class RunReport:
 
 
 def _limits(memory_mb: int, run_as: int | None = None):
-    """The kernel's preexec: its limits, then (with ``run_as``) an unprivileged uid and gid."""
+    """The kernel's preexec: its limits (:meth:`KernelLimits.rlimits`; the process count only with
+    ``run_as``), then (with ``run_as``) an unprivileged uid and gid."""
+    limits = KernelLimits(memory_mb=int(memory_mb or 0), processes=MAX_PROCESSES, file_bytes=MAX_FILE_BYTES)
+    pairs = limits.rlimits(own_uid=run_as is not None, sandboxed=False)
+
     def apply():
         import resource
 
-        if memory_mb:
-            limit = int(memory_mb) * 1024 * 1024
-            resource.setrlimit(resource.RLIMIT_AS, (limit, limit))
-        resource.setrlimit(resource.RLIMIT_CORE, (0, 0))
-        resource.setrlimit(resource.RLIMIT_FSIZE, (MAX_FILE_BYTES, MAX_FILE_BYTES))
+        for which, value in pairs:
+            resource.setrlimit(which, (value, value))
         if run_as is not None:
-            resource.setrlimit(resource.RLIMIT_NPROC, (MAX_PROCESSES, MAX_PROCESSES))
             os.setgroups([])
             os.setgid(run_as)
             os.setuid(run_as)

@@ -23,7 +23,8 @@ What the kernel gets:
   (bound read-only) before the kernel starts;
   the working folder is not on ``sys.path`` (a file written there shadows no module);
 * limits set inside the namespace by the boot: processes (``RLIMIT_NPROC``), address space per
-  process (``RLIMIT_AS``), file size, no core dumps, no POSIX message queues; an environment
+  process (``RLIMIT_AS``), file size, no core dumps, no POSIX message queues
+  (:class:`~orientlab.grading.limits.KernelLimits`); an environment
   reduced to what a kernel needs
   (a fresh ``IPYTHONDIR``, so no startup files; no ``JPY_PARENT_PID``, which inside a pid
   namespace would make ipykernel exit).
@@ -43,6 +44,9 @@ import subprocess
 import sys
 from pathlib import Path
 
+# MAX_PROCESSES: the sandboxed uid's processes inside its namespace, also read from here
+from .limits import MAX_FILE_BYTES, MAX_PROCESSES, KernelLimits  # noqa: F401
+
 #: Where the student's folder is inside the sandbox.
 WORKDIR = "/home/student"
 #: Where the read-only scratch copy is bound inside the sandbox.
@@ -54,8 +58,6 @@ TMPFS_BYTES = 256 * 1024 * 1024
 SOCKETS = "/run/orientlab"
 #: Its size (bytes): sockets take none, so this bounds only what a kernel writes there.
 SOCKET_BYTES = 1024 * 1024
-#: Processes the sandboxed uid may have inside its namespace.
-MAX_PROCESSES = 64
 #: The unprivileged uid and gid inside the sandbox.
 NOBODY = 65534
 
@@ -209,10 +211,10 @@ def _system_binds() -> list[str]:
     return args
 
 
-def kernel_env(memory_mb: int, file_bytes: int) -> dict:
-    """The whole environment of a sandboxed kernel. ``PYTHONPATH`` names the folder of the
-    grader's own orientlab (bound read-only), so the kernel imports the same one, not another the
-    venv may point to."""
+def kernel_env(limits: KernelLimits) -> dict:
+    """The whole environment of a sandboxed kernel, its ``limits`` for the boot included.
+    ``PYTHONPATH`` names the folder of the grader's own orientlab (bound read-only), so the kernel
+    imports the same one, not another the venv may point to."""
     import orientlab
 
     return {
@@ -222,16 +224,14 @@ def kernel_env(memory_mb: int, file_bytes: int) -> dict:
         "IPYTHONDIR": "/tmp/ipython", "JUPYTER_CONFIG_DIR": "/tmp/jupyter",
         "JUPYTER_DATA_DIR": "/tmp/jupyter-data", "PYTHONDONTWRITEBYTECODE": "1", "PYTHONSAFEPATH": "1",
         "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1",
-        "ORIENTLAB_BOOT_MEMORY_MB": str(int(memory_mb or 0)),
-        "ORIENTLAB_BOOT_NPROC": str(MAX_PROCESSES),
-        "ORIENTLAB_BOOT_FSIZE": str(int(file_bytes)),
+        **limits.environment(),
     }
 
 
-def _sandbox(exe: str, *, scratch: Path, sockets: Path, memory_mb: int, file_bytes: int) -> list[str]:
+def _sandbox(exe: str, *, scratch: Path, sockets: Path, limits: KernelLimits) -> list[str]:
     """The bubblewrap options of a grading sandbox (everything before its command)."""
     args = _isolation(exe)
-    for key, value in kernel_env(memory_mb, file_bytes).items():
+    for key, value in kernel_env(limits).items():
         args += ["--setenv", key, value]
     args += _system_binds()
     # the private tmpfs first: a Python or a venv under /tmp (a fresh clone there) is bound on top
@@ -259,10 +259,11 @@ def _exe() -> str:
 
 
 def sandbox_argv(kernel_argv: list[str], *, scratch: Path, sockets: Path, memory_mb: int,
-                 file_bytes: int = 512 * 1024 * 1024) -> list[str]:
+                 file_bytes: int = MAX_FILE_BYTES) -> list[str]:
     """``kernel_argv`` (``python -m ipykernel_launcher -f CONN``) wrapped in bubblewrap."""
     exe = _exe()
-    args = _sandbox(exe, scratch=scratch, sockets=sockets, memory_mb=memory_mb, file_bytes=file_bytes)
+    args = _sandbox(exe, scratch=scratch, sockets=sockets,
+                    limits=KernelLimits(memory_mb=memory_mb, file_bytes=file_bytes))
     python, rest = kernel_argv[0], kernel_argv[1:]
     if rest[:2] == ["-m", "ipykernel_launcher"]:
         rest = rest[2:]
@@ -270,9 +271,10 @@ def sandbox_argv(kernel_argv: list[str], *, scratch: Path, sockets: Path, memory
 
 
 def parent_argv(*, scratch: Path, sockets: Path, memory_mb: int,
-                file_bytes: int = 512 * 1024 * 1024) -> list[str]:
+                file_bytes: int = MAX_FILE_BYTES) -> list[str]:
     """One student's sandbox, the same as a kernel's, running the pre-imported parent
     (:mod:`orientlab.grading.parent`) that forks a kernel per notebook."""
     exe = _exe()
-    args = _sandbox(exe, scratch=scratch, sockets=sockets, memory_mb=memory_mb, file_bytes=file_bytes)
+    args = _sandbox(exe, scratch=scratch, sockets=sockets,
+                    limits=KernelLimits(memory_mb=memory_mb, file_bytes=file_bytes))
     return [*args, "--", os.path.abspath(sys.executable), "-m", "orientlab.grading.parent"]
