@@ -15,20 +15,10 @@ import io
 import re
 import shutil
 
+import browser_helpers as browsing
 import pytest
-from browser_helpers import (
-    ROOT,
-    SHOTS,
-    Lab,
-    log,
-    needs_chromium,
-    notebook_in_view,
-    open_notebook,
-    run_all,
-    save_and_reopen,
-)
 
-pytestmark = [needs_chromium, pytest.mark.usefixtures("watchdog")]
+pytestmark = [browsing.needs_chromium, pytest.mark.usefixtures("watchdog")]
 pytest.importorskip("playwright.sync_api")
 Image = pytest.importorskip("PIL.Image")
 ImageChops = pytest.importorskip("PIL.ImageChops")
@@ -56,13 +46,13 @@ def _view(alt: str) -> tuple[int, int]:
 def test_a_drag_turns_the_picture_and_the_saved_notebook_keeps_it(browser, tmp_path):
     work = tmp_path / "work"
     work.mkdir()
-    shutil.copy(ROOT / "notebooks" / f"{NAME}.ipynb", work)
-    lab = Lab(work, tmp_path / "lab", "JupyterLab Light")
+    shutil.copy(browsing.ROOT / "notebooks" / f"{NAME}.ipynb", work)
+    lab = browsing.Lab(work, tmp_path / "lab", "JupyterLab Light")
     try:
-        page, errors = open_notebook(browser, lab, NAME)
+        page, errors = browsing.open_notebook(browser, lab, NAME)
         try:
-            run_all(page)
-            cell = notebook_in_view(page).locator(".jp-CodeCell").filter(has_text=CELL)
+            browsing.run_all(page)
+            cell = browsing.notebook_in_view(page).locator(".jp-CodeCell").filter(has_text=CELL)
             image = cell.locator(".jp-OutputArea img").first
             first_alt = image.get_attribute("alt")
             assert "Rodrigues' construction" in first_alt
@@ -76,7 +66,7 @@ def test_a_drag_turns_the_picture_and_the_saved_notebook_keeps_it(browser, tmp_p
             box = canvas.bounding_box()
             assert box and box["width"] > 200, box
             before = canvas.screenshot()
-            page.screenshot(path=str(SHOTS / f"turnable-{NAME}-before.png"))
+            page.screenshot(path=str(browsing.SHOTS / f"turnable-{NAME}-before.png"))
             x, y = box["x"] + box["width"] / 2, box["y"] + box["height"] / 2
             page.mouse.move(x, y)
             page.mouse.down()
@@ -84,9 +74,9 @@ def test_a_drag_turns_the_picture_and_the_saved_notebook_keeps_it(browser, tmp_p
             page.mouse.up()
             page.wait_for_timeout(2500)
             after = canvas.screenshot()
-            page.screenshot(path=str(SHOTS / f"turnable-{NAME}-dragged.png"))
+            page.screenshot(path=str(browsing.SHOTS / f"turnable-{NAME}-dragged.png"))
             changed = _changed_fraction(before, after)
-            log(f"  drag changed {changed:.1%} of the canvas")
+            browsing.log(f"  drag changed {changed:.1%} of the canvas")
             assert changed > 0.02, f"the drag changed {changed:.2%} of the canvas"
             button.click()
             page.wait_for_function(
@@ -100,15 +90,15 @@ def test_a_drag_turns_the_picture_and_the_saved_notebook_keeps_it(browser, tmp_p
         except BaseException:
             page.close()
             raise
-        page, errors = save_and_reopen(browser, lab, NAME, page, errors)
+        page, errors = browsing.save_and_reopen(browser, lab, NAME, page, errors)
         try:
-            cell = notebook_in_view(page).locator(".jp-CodeCell").filter(has_text=CELL)
+            cell = browsing.notebook_in_view(page).locator(".jp-CodeCell").filter(has_text=CELL)
             image = cell.locator(".jp-OutputArea img").first
             image.wait_for(timeout=60_000)
             assert image.evaluate("i => i.naturalWidth") > 200
             assert _view(image.get_attribute("alt")) == _view(turned_alt)
             cell.scroll_into_view_if_needed()
-            page.screenshot(path=str(SHOTS / f"turnable-{NAME}-reopened.png"))
+            page.screenshot(path=str(browsing.SHOTS / f"turnable-{NAME}-reopened.png"))
             assert not errors, errors
         finally:
             page.close()
