@@ -19,12 +19,14 @@ def test_grade_flags_reach_main(monkeypatch):
     rc = cli.main(["grade", "subs", "--db", "x.sqlite", "--csv", "x.csv", "--feedback", "fb",
                    "--gradescope", "r.json", "--jobs", "3", "--cell-timeout", "5", "--timeout", "50",
                    "--memory", "999", "--force", "--secret", "s.key", "--no-sandbox", "--run-as", "65534",
-                   "--notebooks", "02-principal-rotations, 04-euler-angles.ipynb"])
+                   "--notebooks", "02-principal-rotations, 04-euler-angles.ipynb", "-vv"])
     assert rc == 0
     assert seen == {"submissions": "subs", "db": "x.sqlite", "csv": "x.csv", "feedback": "fb",
                     "gradescope": "r.json", "jobs": 3, "cell_timeout": 5.0, "timeout": 50.0,
                     "memory": 999, "force": True, "secret": "s.key", "sandbox": False,
-                    "only": ["02-principal-rotations", "04-euler-angles"], "run_as": 65534}
+                    "only": ["02-principal-rotations", "04-euler-angles"], "run_as": 65534, "verbose": 2}
+    cli.main(["grade", "subs", "--verbose"])
+    assert seen["verbose"] == 1
 
 
 def test_grade_defaults_are_the_library_defaults(monkeypatch):
@@ -111,5 +113,6 @@ def test_every_grade_option_is_a_field_with_its_help_and_every_field_an_option()
     shown = " ".join(out.split())
     for f in fields(GradeOptions):
         a = options[f.name]
-        flag = " ".join([a.option_strings[0], *([a.metavar or f.name.upper()] if a.nargs != 0 else [])])
+        value = [a.metavar or f.name.upper()] if a.nargs != 0 else []
+        flag = " ".join([", ".join(a.option_strings), *value])
         assert f"{flag} {help_text(f)}" in shown

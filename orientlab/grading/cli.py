@@ -64,12 +64,16 @@ def add_option(parser, f) -> None:
     """The command-line option of the GradeOptions field ``f``, from what the field says of it
     (:func:`options.option`): flag, help, metavar, parser; its default is the field's."""
     meta = f.metadata
+    flags = (meta["flag"],) if isinstance(meta["flag"], str) else meta["flag"]
+    if meta.get("count"):                     # -v, -vv
+        parser.add_argument(*flags, dest=f.name, action="count", default=f.default, help=help_text(f))
+        return
     if isinstance(f.default, bool):           # a switch: --force sets it, --no-sandbox clears it
         flag = meta["flag"] or ("--no-" if f.default else "--") + f.name.replace("_", "-")
         parser.add_argument(flag, dest=f.name, action="store_false" if f.default else "store_true",
                             help=help_text(f))
         return
-    parser.add_argument(meta["flag"] or "--" + f.name.replace("_", "-"), dest=f.name,
+    parser.add_argument(*(flags or ["--" + f.name.replace("_", "-")]), dest=f.name,
                         type=meta["parse"] or type(f.default), default=f.default,
                         metavar=meta["metavar"], help=help_text(f))
 

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import logging
 import multiprocessing
 import os
 import sys
@@ -23,7 +24,7 @@ import nbformat
 from ..checker.core import judge_payload
 from ..checker.exercises import REGISTRY
 from ..checker.result import result
-from . import cgroup, gradebook, kernel
+from . import cgroup, gradebook, kernel, logs
 from .exports import export_all, printable
 from .files import read_regular, remove_stale_scratch
 from .kernel import notebook_exercises, run_notebook
@@ -33,6 +34,8 @@ from .parent import Parent
 from .sandbox import INSTALL_HINT, MAX_PROCESSES, bwrap, missing_options, sandbox_problem
 from .secret import SecretError, load_or_create, submission_key
 from .tamper import scan
+
+log = logging.getLogger(__name__)
 
 #: Largest submitted notebook read (bytes).
 MAX_NOTEBOOK_BYTES = 20 * 1024 * 1024
@@ -59,6 +62,7 @@ def grade_notebook(student: str, notebook: str, path: str | None, sha256: str | 
     """Grade one student's notebook (``data``: its bytes as read once, ``sha256`` their hash;
     ``problem``: why it could not be read; ``parent``: the student's pre-imported parent, which
     forks its kernels); never raises.  Returns the record."""
+    logs.configure(options.verbose)         # in a worker too
     exercises = notebook_exercises(notebook)
     base = {"student": student, "notebook": notebook, "path": shown(path) if path else path,
             "sha256": sha256, "seconds": None}
@@ -80,12 +84,14 @@ def grade_notebook(student: str, notebook: str, path: str | None, sha256: str | 
     flags = scan(nb, exercises)
     key = submission_key(options.secret, data) if options.secret else None
     try:
-        report = run_notebook(nb, Path(path).parent, exercises, cell_timeout=options.cell_timeout,
-                              timeout=options.timeout, memory_mb=options.memory, secret=key,
-                              sandboxed=options.sandbox, notebook_name=notebook, run_as=options.run_as,
-                              parent=parent)
+        with logs.grading(shown(student), notebook):
+            report = run_notebook(nb, Path(path).parent, exercises, cell_timeout=options.cell_timeout,
+                                  timeout=options.timeout, memory_mb=options.memory, secret=key,
+                                  sandboxed=options.sandbox, notebook_name=notebook, run_as=options.run_as,
+                                  parent=parent)
     except Exception as exc:  # noqa: BLE001 - the grader must go on
         why = printable(f"could not run ({type(exc).__name__}: {exc})", 300)
+        log.debug("%s, %s: %s", shown(student), notebook, why, exc_info=True)
         return {**base, "status": "error", "reason": why,
                 "review": [printable(", ".join(flags), 2000)] if flags else [],
                 "results": [_zero(ex, "invalid", "Not graded: the notebook could not be run.")
@@ -100,6 +106,7 @@ def grade_notebook(student: str, notebook: str, path: str | None, sha256: str | 
             by_reason.setdefault(r["review"], []).append(r["exercise_id"])
     flags += [f"{', '.join(ids)} {why}" for why, ids in by_reason.items()]
     status = "graded" if not report.reasons else "partial"
+    log.debug("%s, %s: %s in %.1f s", shown(student), notebook, status, report.seconds)
     return {**base, "status": status, "reason": printable(reason, 2000), "results": results,
             "seconds": round(report.seconds, 2),   # a flagged score stands; a person looks
             "review": [printable(", ".join(flags), 2000)] if flags else []}
@@ -118,7 +125,9 @@ class Parents:
     def _launch(options: RunOptions) -> Parent | None:
         try:
             return Parent(options.memory, kernel.MAX_FILE_BYTES, MAX_PROCESSES, wait=False)
-        except Exception:  # noqa: BLE001 - grading goes on without it
+        except Exception as exc:  # noqa: BLE001 - grading goes on without it
+            log.info("a student's parent could not be started (%s): each notebook gets a sandbox of "
+                     "its own", printable(f"{type(exc).__name__}: {exc}", 300))
             return None
 
     def take(self, options: RunOptions, ahead: bool = False) -> Parent | None:
@@ -131,7 +140,9 @@ class Parents:
         if parent is not None:
             try:
                 parent.wait_ready()
-            except Exception:  # noqa: BLE001 - it removed itself
+            except Exception as exc:  # noqa: BLE001 - it removed itself
+                log.info("a student's parent did not start (%s): each notebook gets a sandbox of its "
+                         "own", printable(f"{type(exc).__name__}: {exc}", 300))
                 parent = None
         if ahead:
             self.prepare(options)
@@ -326,6 +337,7 @@ def main(*, submissions, options: GradeOptions | None = None, progress_stream=No
     changed by any :class:`GradeOptions` field given by keyword; returns a summary dict.  Raises
     GradingError."""
     opts = (options or DEFAULT_OPTIONS).but(**given)
+    logs.configure(int(opts.verbose or 0))
     sub = Path(submissions)
     if not sub.is_dir():
         raise GradingError(f"SUBMISSIONS must be a folder of student folders; {sub} is not a folder")
@@ -504,6 +516,7 @@ def _grade_in_pool(tasks, jobs, store, attempts=2, work=None):
                     continue
                 del busy[conn]
                 conn.close()
+                log.info("a grading worker died (exit %s)", proc.exitcode)
                 if not group:
                     continue
                 tries[group[0]] += 1

@@ -15,6 +15,7 @@ from __future__ import annotations
 import asyncio
 import inspect
 import json
+import logging
 import os
 import secrets
 import signal
@@ -41,7 +42,7 @@ from ..checker import probes as _probes
 from ..checker import stale
 from ..checker.core import dependencies
 from ..checker.exercises import REGISTRY, Exercise
-from . import pristine
+from . import logs, pristine
 from .cgroup import KernelGroup
 from .exports import printable
 from .files import (  # noqa: F401 - the readers' old home: still importable from here
@@ -55,6 +56,8 @@ from .files import (  # noqa: F401 - the readers' old home: still importable fro
 from .limits import MAX_FILE_BYTES, KernelLimits
 from .parent import Parent, ParentGone, _ns_pid, in_sandbox
 from .sandbox import MAX_PROCESSES, SOCKETS, reachable, sandbox_argv
+
+log = logging.getLogger(__name__)
 
 #: Largest JSON payload accepted from a kernel (bytes).
 MAX_PAYLOAD = 8_000_000
@@ -627,6 +630,7 @@ def _forked_session(nb, cells, pending, workdir: Path, parent: Parent, *, cell_t
         out = _run_session(client, nb, cells, pending, out, {}, cell_timeout, deadline)
     finally:
         parent.stop()
+    logs.forked_kernel_ended(out, parent)
     if out.start_failed and not out.got and out.failed_cell is None:
         if notes is not None:
             notes.append(f"a kernel forked by the student's parent died before it answered "
@@ -781,6 +785,8 @@ def run_notebook(nb, folder: Path, exercises: list[Exercise], *, cell_timeout: f
     start = time.monotonic()
     deadline = start + timeout
     report = RunReport()
+    log.debug("running %d cells, %d exercises (sandbox: %s, forked: %s)", len(nb.cells),
+              len(exercises), sandboxed, parent is not None)
     cells = [i for i, c in enumerate(nb.cells) if c.cell_type == "code"]
     for c in nb.cells:
         if c.cell_type == "code":
@@ -810,6 +816,7 @@ def run_notebook(nb, folder: Path, exercises: list[Exercise], *, cell_timeout: f
             cell_errors.update(s.errors)
             if s.reason:
                 report.reasons.append(s.reason)
+                log.info("run %d stopped: %s", run, printable(s.reason, 300))
             if s.failed_item is not None:
                 item = next(p for p in pending if p["id"] == s.failed_item)
                 payload[s.failed_item] = ({"records": [{"error": "timeout: reading the answer back "

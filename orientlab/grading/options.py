@@ -28,6 +28,8 @@ class RunOptions:
     sandbox: bool
     secret: bytes | None = None
     run_as: int | None = None
+    #: 0, or 1 and 2 for ``-v`` and ``-vv`` (:mod:`orientlab.grading.logs`)
+    verbose: int = 0
 
 
 def notebook_list(text: str) -> list[str]:
@@ -35,15 +37,17 @@ def notebook_list(text: str) -> list[str]:
     return [n.strip().removesuffix(".ipynb") for n in text.split(",") if n.strip()]
 
 
-def option(default, help: str, *, flag: str | None = None, metavar: str | None = None, parse=None):
+def option(default, help: str, *, flag: str | tuple | None = None, metavar: str | None = None,
+           parse=None, count: bool = False):
     """A :class:`GradeOptions` field and its command-line option, described once.
 
     ``help`` is the option's help text (``{default}`` in it stands for the default); ``flag`` the
     option (by default ``--`` and the field's name with dashes; a boolean that is on by default is
     turned off by ``--no-`` and its name); ``parse`` turns the text given into the value (by
-    default the default's type; needed when the default is None)."""
+    default the default's type; needed when the default is None); ``flag`` may be several
+    (``("-v", "--verbose")``); ``count``: each time the flag is given adds one."""
     return field(default=default, metadata={"help": help, "flag": flag, "metavar": metavar,
-                                            "parse": parse})
+                                            "parse": parse, "count": count})
 
 
 def help_text(f) -> str:
@@ -78,6 +82,9 @@ class GradeOptions:
                                 "uid (e.g. 65534), killing all its processes after each notebook; needs "
                                 "--jobs 1 and a uid nothing else on the machine uses", metavar="UID",
                                 parse=int)
+    verbose: int = option(0, "say what the grader does on standard error, and the exit status and the "
+                          "end of the standard error of a kernel that failed; -vv says more",
+                          flag=("-v", "--verbose"), count=True)
 
     def but(self, **options) -> GradeOptions:
         """These options with some changed by keyword; GradingError for a name that is not one."""
@@ -108,7 +115,7 @@ class GradeOptions:
 
     def run(self, key: bytes | None) -> RunOptions:
         return RunOptions(float(self.cell_timeout), float(self.timeout), int(self.memory or 0),
-                          bool(self.sandbox), key, self.run_as)
+                          bool(self.sandbox), key, self.run_as, int(self.verbose or 0))
 
 
 #: The defaults as a dict (the command line reads its defaults from here).

@@ -37,8 +37,10 @@ process (docs/threat-model.md).
 from __future__ import annotations
 
 import functools
+import logging
 import os
 import re
+import shlex
 import shutil
 import subprocess
 import sys
@@ -62,6 +64,8 @@ SOCKET_BYTES = 1024 * 1024
 NOBODY = 65534
 
 INSTALL_HINT = "sudo apt-get update && sudo apt-get install -y bubblewrap"
+
+log = logging.getLogger(__name__)
 
 
 class SandboxUnavailable(RuntimeError):
@@ -267,7 +271,9 @@ def sandbox_argv(kernel_argv: list[str], *, scratch: Path, sockets: Path, memory
     python, rest = kernel_argv[0], kernel_argv[1:]
     if rest[:2] == ["-m", "ipykernel_launcher"]:
         rest = rest[2:]
-    return [*args, "--", python, "-m", "orientlab.grading.boot", SOURCE, WORKDIR, "--", *rest]
+    argv = [*args, "--", python, "-m", "orientlab.grading.boot", SOURCE, WORKDIR, "--", *rest]
+    log.debug("a kernel's sandbox of its own: %s", shlex.join(argv))
+    return argv
 
 
 def parent_argv(*, scratch: Path, sockets: Path, memory_mb: int,
@@ -277,4 +283,6 @@ def parent_argv(*, scratch: Path, sockets: Path, memory_mb: int,
     exe = _exe()
     args = _sandbox(exe, scratch=scratch, sockets=sockets,
                     limits=KernelLimits(memory_mb=memory_mb, file_bytes=file_bytes))
-    return [*args, "--", os.path.abspath(sys.executable), "-m", "orientlab.grading.parent"]
+    argv = [*args, "--", os.path.abspath(sys.executable), "-m", "orientlab.grading.parent"]
+    log.debug("a student's sandbox: %s", shlex.join(argv))
+    return argv
