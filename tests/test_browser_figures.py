@@ -6,7 +6,7 @@ canvas shows, and pressing the button again must give back an image whose alt te
 view (the kernel's figure turned, not only the pixels). Saved, and reopened with no kernel, the
 notebook shows that picture. Screenshots go to build/browser/.
 
-Uses the JupyterLab and Chromium helpers of tests/test_browser.py; one JupyterLab, one page.
+Uses the JupyterLab and Chromium helpers of tests/browser_helpers.py; one JupyterLab, one page.
 """
 
 from __future__ import annotations
@@ -15,20 +15,11 @@ import io
 import re
 import shutil
 
+import browser_helpers as browsing
 import pytest
-from test_browser import (  # noqa: F401
-    ROOT,
-    SHOTS,
-    Lab,
-    _notebook,
-    _open,
-    _run_all,
-    browser,
-    log,
-    shut_down_kernels,
-    watchdog,
-)
 
+pytestmark = [browsing.needs_chromium, pytest.mark.usefixtures("watchdog")]
+pytest.importorskip("playwright.sync_api")
 Image = pytest.importorskip("PIL.Image")
 ImageChops = pytest.importorskip("PIL.ImageChops")
 
@@ -52,16 +43,16 @@ def _view(alt: str) -> tuple[int, int]:
     return int(match.group(1)), int(match.group(2))
 
 
-def test_a_drag_turns_the_picture_and_the_saved_notebook_keeps_it(browser, tmp_path):  # noqa: F811
+def test_a_drag_turns_the_picture_and_the_saved_notebook_keeps_it(browser, tmp_path):
     work = tmp_path / "work"
     work.mkdir()
-    shutil.copy(ROOT / "notebooks" / f"{NAME}.ipynb", work)
-    lab = Lab(work, tmp_path / "lab", "JupyterLab Light")
+    shutil.copy(browsing.ROOT / "notebooks" / f"{NAME}.ipynb", work)
+    lab = browsing.Lab(work, tmp_path / "lab", "JupyterLab Light")
     try:
-        page, errors = _open(browser, lab, NAME)
+        page, errors = browsing.open_notebook(browser, lab, NAME)
         try:
-            _run_all(page)
-            cell = _notebook(page).locator(".jp-CodeCell").filter(has_text=CELL)
+            browsing.run_all(page)
+            cell = browsing.notebook_in_view(page).locator(".jp-CodeCell").filter(has_text=CELL)
             image = cell.locator(".jp-OutputArea img").first
             first_alt = image.get_attribute("alt")
             assert "Rodrigues' construction" in first_alt
@@ -75,7 +66,7 @@ def test_a_drag_turns_the_picture_and_the_saved_notebook_keeps_it(browser, tmp_p
             box = canvas.bounding_box()
             assert box and box["width"] > 200, box
             before = canvas.screenshot()
-            page.screenshot(path=str(SHOTS / f"turnable-{NAME}-before.png"))
+            page.screenshot(path=str(browsing.SHOTS / f"turnable-{NAME}-before.png"))
             x, y = box["x"] + box["width"] / 2, box["y"] + box["height"] / 2
             page.mouse.move(x, y)
             page.mouse.down()
@@ -83,9 +74,9 @@ def test_a_drag_turns_the_picture_and_the_saved_notebook_keeps_it(browser, tmp_p
             page.mouse.up()
             page.wait_for_timeout(2500)
             after = canvas.screenshot()
-            page.screenshot(path=str(SHOTS / f"turnable-{NAME}-dragged.png"))
+            page.screenshot(path=str(browsing.SHOTS / f"turnable-{NAME}-dragged.png"))
             changed = _changed_fraction(before, after)
-            log(f"  drag changed {changed:.1%} of the canvas")
+            browsing.log(f"  drag changed {changed:.1%} of the canvas")
             assert changed > 0.02, f"the drag changed {changed:.2%} of the canvas"
             button.click()
             page.wait_for_function(
@@ -96,22 +87,18 @@ def test_a_drag_turns_the_picture_and_the_saved_notebook_keeps_it(browser, tmp_p
                 arg=[CELL, "elevation {}°, azimuth {}°".format(*before_view)], timeout=30_000)
             turned_alt = image.get_attribute("alt")
             assert _view(turned_alt) != before_view, (turned_alt, before_view)
-            page.keyboard.press("Control+s")
-            page.wait_for_function("() => !document.querySelector('.jp-mod-dirty')", timeout=30_000)
-            assert not errors, errors
-        finally:
+        except BaseException:
             page.close()
-        shut_down_kernels(lab)
-        log("  kernels shut down; reopen", NAME)
-        page, errors = _open(browser, lab, NAME)
+            raise
+        page, errors = browsing.save_and_reopen(browser, lab, NAME, page, errors)
         try:
-            cell = _notebook(page).locator(".jp-CodeCell").filter(has_text=CELL)
+            cell = browsing.notebook_in_view(page).locator(".jp-CodeCell").filter(has_text=CELL)
             image = cell.locator(".jp-OutputArea img").first
             image.wait_for(timeout=60_000)
             assert image.evaluate("i => i.naturalWidth") > 200
             assert _view(image.get_attribute("alt")) == _view(turned_alt)
             cell.scroll_into_view_if_needed()
-            page.screenshot(path=str(SHOTS / f"turnable-{NAME}-reopened.png"))
+            page.screenshot(path=str(browsing.SHOTS / f"turnable-{NAME}-reopened.png"))
             assert not errors, errors
         finally:
             page.close()

@@ -15,11 +15,10 @@ from __future__ import annotations
 import asyncio
 import inspect
 import json
+import logging
 import os
 import secrets
-import shutil
 import signal
-import stat
 import subprocess
 import sys
 import tempfile
@@ -43,14 +42,23 @@ from ..checker import probes as _probes
 from ..checker import stale
 from ..checker.core import dependencies
 from ..checker.exercises import REGISTRY, Exercise
-from . import pristine
-from .cgroup import KernelGroup, alive
+from . import logs, pristine
+from .cgroup import KernelGroup
 from .exports import printable
+from .files import (  # noqa: F401 - the readers' old home: still importable from here
+    MAX_COPIED_FILE,
+    SCRATCH_PREFIX,
+    copy_data_files,
+    read_regular,
+    remove_stale_scratch,
+    remove_tree,
+)
+from .limits import MAX_FILE_BYTES, KernelLimits
 from .parent import Parent, ParentGone, _ns_pid, in_sandbox
 from .sandbox import MAX_PROCESSES, SOCKETS, reachable, sandbox_argv
 
-#: Largest file a kernel may write (bytes): a submission cannot fill the disk with one file.
-MAX_FILE_BYTES = 512 * 1024 * 1024
+log = logging.getLogger(__name__)
+
 #: Largest JSON payload accepted from a kernel (bytes).
 MAX_PAYLOAD = 8_000_000
 #: Output kept from the extraction cell; student cells keep none.
@@ -453,17 +461,17 @@ class RunReport:
 
 
 def _limits(memory_mb: int, run_as: int | None = None):
-    """The kernel's preexec: its limits, then (with ``run_as``) an unprivileged uid and gid."""
+    """The kernel's preexec: its limits (:meth:`KernelLimits.rlimits`; the process count only with
+    ``run_as``), then (with ``run_as``) an unprivileged uid and gid."""
+    limits = KernelLimits(memory_mb=int(memory_mb or 0), processes=MAX_PROCESSES, file_bytes=MAX_FILE_BYTES)
+    pairs = limits.rlimits(own_uid=run_as is not None, sandboxed=False)
+
     def apply():
         import resource
 
-        if memory_mb:
-            limit = int(memory_mb) * 1024 * 1024
-            resource.setrlimit(resource.RLIMIT_AS, (limit, limit))
-        resource.setrlimit(resource.RLIMIT_CORE, (0, 0))
-        resource.setrlimit(resource.RLIMIT_FSIZE, (MAX_FILE_BYTES, MAX_FILE_BYTES))
+        for which, value in pairs:
+            resource.setrlimit(which, (value, value))
         if run_as is not None:
-            resource.setrlimit(resource.RLIMIT_NPROC, (MAX_PROCESSES, MAX_PROCESSES))
             os.setgroups([])
             os.setgid(run_as)
             os.setuid(run_as)
@@ -622,6 +630,7 @@ def _forked_session(nb, cells, pending, workdir: Path, parent: Parent, *, cell_t
         out = _run_session(client, nb, cells, pending, out, {}, cell_timeout, deadline)
     finally:
         parent.stop()
+    logs.forked_kernel_ended(out, parent)
     if out.start_failed and not out.got and out.failed_cell is None:
         if notes is not None:
             notes.append(f"a kernel forked by the student's parent died before it answered "
@@ -759,73 +768,6 @@ def _parse(outputs, nonce) -> dict | None:
 #: handed in beside the notebook is not importable, a ``json.py`` shadows nothing, and a folder of
 #: 100,000 files costs nothing to grade.  A course that adds data files lists them here.
 DATA_FILES: dict[str, tuple[str, ...]] = {}
-#: Largest data file copied into the kernel's folder (bytes); larger ones are left out.
-MAX_COPIED_FILE = 20 * 1024 * 1024
-
-
-def read_regular(path: Path, limit: int) -> bytes:
-    """The bytes of ``path`` if it is a regular file (never following a symlink) of at most
-    ``limit`` bytes; OSError with a short reason otherwise.  What is read is what is hashed and
-    graded: the file is read once."""
-    flags = os.O_RDONLY | getattr(os, "O_NOFOLLOW", 0) | getattr(os, "O_NONBLOCK", 0)
-    try:
-        fd = os.open(path, flags)
-    except OSError as exc:
-        if os.path.islink(path):
-            raise OSError("a symlink, not a file") from None
-        raise OSError(exc.strerror or "cannot be opened") from None
-    with os.fdopen(fd, "rb") as f:
-        st = os.fstat(f.fileno())
-        if not stat.S_ISREG(st.st_mode):
-            raise OSError("not a regular file")
-        if st.st_size > limit:
-            raise OSError(f"larger than {limit // 1_000_000} MB")
-        data = f.read(limit + 1)
-    if len(data) > limit:
-        raise OSError(f"larger than {limit // 1_000_000} MB")
-    return data
-
-
-def copy_data_files(src: Path, dst: Path, names) -> list[str]:
-    """Copy the files ``names`` of a student's folder (regular files only, never through a
-    symlink, each at most MAX_COPIED_FILE) into ``dst``; returns the names left out."""
-    left_out = []
-    dst.mkdir(parents=True, exist_ok=True)
-    for name in names:
-        try:
-            (dst / name).write_bytes(read_regular(src / name, MAX_COPIED_FILE))
-        except OSError:
-            left_out.append(name)
-    return left_out
-
-
-#: The scratch folders of grading runs are ``<TMPDIR>/orientlab-grade-<pid of the grader>-*``.
-SCRATCH_PREFIX = "orientlab-grade-"
-
-
-def remove_tree(path: Path) -> None:
-    """Remove ``path`` whatever a kernel left in it (``rm -rf`` where the tree is too deep for
-    shutil's recursion)."""
-    try:
-        shutil.rmtree(path, ignore_errors=True)
-    except RecursionError:
-        subprocess.run(["rm", "-rf", "--one-file-system", "--", str(path)], check=False,
-                       stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-
-
-def remove_stale_scratch(tmp: Path | None = None) -> int:
-    """Remove the scratch folders of grading runs that were killed (their grader process is
-    gone); how many there were."""
-    tmp = Path(tmp or tempfile.gettempdir())
-    removed = 0
-    for entry in [*tmp.glob(f"{SCRATCH_PREFIX}*"), *Path("/tmp").glob(f"{SCRATCH_PREFIX}*")]:
-        pid = entry.name[len(SCRATCH_PREFIX):].split("-")[0]
-        if pid.isdigit() and entry.is_dir() and not entry.is_symlink() and not alive(int(pid)):
-            remove_tree(entry)
-            removed += 1
-    return removed
-
-
 def run_notebook(nb, folder: Path, exercises: list[Exercise], *, cell_timeout: float, timeout: float,
                  memory_mb: int, call_seconds: float = _probes.CALL_TIME_LIMIT, secret: bytes | None = None,
                  sandboxed: bool = False, notebook_name: str = "", run_as: int | None = None,
@@ -843,6 +785,8 @@ def run_notebook(nb, folder: Path, exercises: list[Exercise], *, cell_timeout: f
     start = time.monotonic()
     deadline = start + timeout
     report = RunReport()
+    log.debug("running %d cells, %d exercises (sandbox: %s, forked: %s)", len(nb.cells),
+              len(exercises), sandboxed, parent is not None)
     cells = [i for i, c in enumerate(nb.cells) if c.cell_type == "code"]
     for c in nb.cells:
         if c.cell_type == "code":
@@ -872,6 +816,7 @@ def run_notebook(nb, folder: Path, exercises: list[Exercise], *, cell_timeout: f
             cell_errors.update(s.errors)
             if s.reason:
                 report.reasons.append(s.reason)
+                log.info("run %d stopped: %s", run, printable(s.reason, 300))
             if s.failed_item is not None:
                 item = next(p for p in pending if p["id"] == s.failed_item)
                 payload[s.failed_item] = ({"records": [{"error": "timeout: reading the answer back "
