@@ -8,7 +8,11 @@ forked kernel; a student who kills the parent; one who stops it; one who tries t
 missing (CI installs it).
 """
 
+import ast
+import os
 import sqlite3
+import subprocess
+import sys
 from pathlib import Path
 
 import nbformat
@@ -271,3 +275,29 @@ def test_the_parents_clean_up_leaves_the_graders_connection_file(monkeypatch):
             assert p.poll(pid) is None, p.death()
             time.sleep(0.1)
         assert shell.exists(), p.death()
+
+
+def test_the_parents_warm_up_leaves_no_file_open_and_no_figure():
+    """The parent's warm-up draws a labelled figure; a font it left open would be a descriptor
+    the forked kernel closes and reuses (a cached font then read from a socket: the kernel's next
+    cell that draws text hung). Run in a fresh Python, as the parent runs it."""
+    code = ("import os\n"
+            "def fds():\n"
+            "    names = os.listdir('/proc/self/fd')\n"
+            "    return sorted(os.path.realpath(f'/proc/self/fd/{fd}') for fd in names)\n"
+            "from orientlab.grading import parent\n"
+            "import importlib\n"
+            "for m in parent.PRELOAD:\n"
+            "    importlib.import_module(m)\n"
+            "before = fds()\n"
+            "parent.warm_up()\n"
+            "import matplotlib.pyplot as plt\n"
+            "after = fds()\n"
+            "new = [f for f in after if f not in before]\n"
+            "print(repr((len(before), len(after), new, plt.get_fignums())))\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120,
+                         env={**os.environ, "MPLBACKEND": "Agg"})
+    assert out.returncode == 0, out.stderr
+    n_before, n_after, new, figures = ast.literal_eval(out.stdout.strip().splitlines()[-1])
+    assert new == [] and n_after == n_before, new
+    assert figures == []

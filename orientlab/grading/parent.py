@@ -318,8 +318,12 @@ def warm_up() -> None:
     layout caches (a tenth of a second of each notebook).  No figure is left open; nothing of it
     is written anywhere."""
     try:
+        import gc
+
         import matplotlib.pyplot as plt
         import numpy as np
+        from matplotlib import font_manager
+        from matplotlib.textpath import text_to_path
 
         from orientlab import plot, rot_z
 
@@ -327,6 +331,12 @@ def warm_up() -> None:
             plot.draw_frames([np.eye(3), rot_z(0.5)], labels=["w", "b"])
         finally:
             plt.close("all")
+        # the fonts it opened (and the layouts holding them) go: a forked kernel closes every
+        # descriptor it inherits, and a cached font would then read from whatever file or socket
+        # the kernel opened under the same number (a cell that draws text hung or crashed)
+        font_manager._get_font.cache_clear()
+        text_to_path.mathtext_parser._parse_cached.cache_clear()
+        gc.collect()
     except Exception:  # noqa: BLE001 - a kernel then builds it itself
         pass
 
