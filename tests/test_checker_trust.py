@@ -344,8 +344,8 @@ def test_what_an_answer_runs_after_its_call_is_under_that_calls_limit(func):
     code too: stopped at the call's own limit (here 0.2 s), not left to run out the budget of all
     calls (here 5 s), which grows with the number of inputs."""
     records = probes.run_probes(func, [(np.eye(3), np.eye(3))] * 3, seconds=0.2, total=5)
-    assert records[0] == {"error": "timeout: took longer than 0.2 s"}, records[0]
-    assert records[1:] == [{"error": "skipped after a timeout"}] * 2
+    assert records[0] == {"timeout": "took longer than 0.2 s"}, records[0]
+    assert records[1:] == [{"skipped": "skipped after a timeout"}] * 2
 
 
 def test_hostile_values_cannot_hang_reading():

@@ -265,7 +265,7 @@ def _verdicts(exercise_id: str, func) -> tuple:
     per_secret = [ex.all_probes(s)[len(public):] for s in SECRETS]
     args = [p.args for p in public] + [p.args for hidden in per_secret for p in hidden]
     records = read_answer(func, "function", args, total=120, depends=dependencies(ex))["records"]
-    assert not [r for r in records if "error" in r and "timeout" in r["error"]], "the sweep timed out"
+    assert not [r for r in records if "timeout" in r], "the sweep timed out"
     n = len(public)
     out, at = [], n
     for s, hidden in zip(SECRETS, per_secret, strict=True):

@@ -26,8 +26,22 @@ from . import stale
 from .exercises import REGISTRY, Exercise
 from .kinds import LOW_PRECISION, decade, output_of, plain
 from .probes import CallTimeout, read_answer, time_limit
+from .reading import CallRecord, Reading, RecordError, call_records, reading_of
 from .result import Result, result
 from .symbolic_judge import judge_tree
+from .vocabulary import (
+    DIED,
+    INVALID,
+    MISSING,
+    NOT_ATTEMPTED,
+    OK,
+    READER_TEXT,
+    RECORDS,
+    SKIPPED,
+    TIMEOUT,
+    TREE,
+    UNFINISHED,
+)
 
 _attempts: dict[str, int] = {}
 
@@ -166,9 +180,11 @@ def _raw_diagnosis(ex, records, probes):
         variants = _variant_outputs(diag, probes)
         if variants is None:
             continue
+        if any(r.outcome != OK for r in records):
+            return None
         try:
-            got = [np.array(r["ok"], dtype=float) for r in records]
-        except (ValueError, TypeError, KeyError):
+            got = [np.array(r.value, dtype=float) for r in records]
+        except (ValueError, TypeError):
             return None
         if all(g.shape == v.shape and np.allclose(g, v, atol=1e-9)
                for g, v in zip(got, variants, strict=True)):
@@ -195,14 +211,17 @@ def _hidden_safe(text: str, probe) -> str:
     return " ".join(filter(None, [name.group(0) if name else "an error", line and line.group(0)]))
 
 
-def _error_result(ex, text, probe, attempt):
-    if text.startswith(("timeout", "skipped")):
+def _error_result(ex, record: CallRecord, probe, attempt):
+    """The verdict on a call that did not return (raised, ran out of time, died)."""
+    text = record.text[:300]
+    if record.outcome not in READER_TEXT:
+        text = _hidden_safe(text, probe)
+    if record.outcome in (TIMEOUT, SKIPPED):
         return result(ex, "incorrect", f"{_subject(ex).capitalize()} did not finish for "
-                      f"{probe.label} ({text.removeprefix('timeout: ')}).", "timeout", attempt=attempt)
-    if text.startswith("died"):
-        return result(ex, "incorrect", f"For {probe.label} {text.removeprefix('died: ')}.", "died",
-                      attempt=attempt)
-    if "'ellipsis'" in text or "ellipsis" in text.split(":")[-1]:
+                      f"{probe.label} ({text}).", "timeout", attempt=attempt)
+    if record.outcome == DIED:
+        return result(ex, "incorrect", f"For {probe.label} {text}.", "died", attempt=attempt)
+    if record.outcome == UNFINISHED and "hidden" not in probe.tags:
         uses = ", ".join(f"`{v}`" for v in ex.depends_on)
         which = f"{uses}, which it calls," if uses else "a function it calls"
         return result(ex, "incorrect", f"{_subject(ex).capitalize()} uses {which} but that is not "
@@ -221,11 +240,16 @@ def dependencies(ex: Exercise) -> dict:
 
 
 def _right_with_references(ex, out, records, probes, refs) -> bool:
-    """Whether the answer is right once the answers it calls are the references."""
-    if type(records) is not list or len(records) != len(probes):
+    """Whether the answer is right once the answers it calls are the references (``records``:
+    its call records so)."""
+    try:
+        records = call_records(records)
+    except RecordError:
+        return False
+    if len(records) != len(probes):
         return False
     try:
-        outputs = [out.read(r.get("ok")) for r in records if type(r) is dict and "ok" in r]
+        outputs = [out.read(r.value) for r in records if r.outcome == OK]
     except Exception:  # noqa: BLE001 - whatever came back
         return False
     return len(outputs) == len(probes) and all(
@@ -252,29 +276,31 @@ def _hidden_only(out, outputs, refs, probes, same) -> str | None:
             f"({kinds}): the points stand")
 
 
-def judge_records(ex: Exercise, records: list, probes=None, attempt: int = 0,
+def judge_records(ex: Exercise, records, probes=None, attempt: int = 0,
                   with_reference=None) -> Result:
-    """Judge a function (or value) answer from the plain-data records the reader returned
-    (``with_reference``: its records with the answers it calls replaced by the references)."""
+    """Judge a function (or value) answer from its call records, one per probe (CallRecords or
+    their JSON forms; ``with_reference``: its records with the answers it calls replaced by the
+    references)."""
     probes = ex.all_probes() if probes is None else probes
     out = output_of(ex)
-    if type(records) is not list or len(records) != len(probes) or \
-            not all(type(r) is dict for r in records):
+    try:
+        records = call_records(records)
+    except RecordError:
+        records = None
+    if records is None or len(records) != len(probes):
         return result(ex, "invalid", "The answer's outputs could not be read.")
-    if any(r.get("not_attempted") for r in records):
+    if any(r.outcome == NOT_ATTEMPTED for r in records):
         return not_attempted(ex)
     outputs = []
     for r, p in zip(records, probes, strict=True):
-        if "error" in r:
-            text = str(r["error"])[:300]
-            return _error_result(ex, text if text.startswith(("timeout", "skipped", "died"))
-                                 else _hidden_safe(text, p), p, attempt)
-        if "invalid" in r:
-            what = "" if "hidden" in p.tags else f": {str(r['invalid'])[:300]}"
+        if r.outcome == INVALID:
+            what = "" if "hidden" in p.tags else f": {r.text[:300]}"
             return result(ex, "invalid", f"For {p.label} {_subject(ex)} returned something "
                           f"that is not {out.what}{what}.")
+        if r.outcome != OK:
+            return _error_result(ex, r, p, attempt)
         try:
-            outputs.append(out.read(r.get("ok")))
+            outputs.append(out.read(r.value))
         except Exception as exc:  # noqa: BLE001 - AnswerError, or numbers numpy cannot take
             diag = _raw_diagnosis(ex, records, probes)
             if diag is not None:
@@ -331,10 +357,10 @@ def judge_records(ex: Exercise, records: list, probes=None, attempt: int = 0,
                   f"right for {len(probes) - len(bad)}.", "unknown", attempt=attempt)
 
 
-def _delegated(res: Result, calls) -> Result:
+def _delegated(res: Result, calls: tuple) -> Result:
     """``res`` with a note (and a reason to review) when the answer called orientlab's own
     implementation while it was checked."""
-    if type(calls) is not list or not calls:
+    if not calls:
         return res
     names = ", ".join(f"`{str(c).removeprefix('orientlab.')}`" for c in calls[:5])
     note = (f"Your function calls orientlab's own {names}: the exercise is to write it yourself "
@@ -344,42 +370,46 @@ def _delegated(res: Result, calls) -> Result:
                                review=", ".join(filter(None, [res.review, why])))
 
 
-def _tampered(res: Result, names) -> Result:
+def _tampered(res: Result, names: tuple) -> Result:
     """``res`` with a reason to review when the grading kernel had changed objects the reading
     of answers relies on (``json.dumps``, ``print``...: names the grader sent fingerprints of)."""
-    if type(names) is not list or not names:
+    if not names:
         return res
     why = "the kernel had changed " + ", ".join(str(n)[:60] for n in names[:6]) + \
         " before its answers were read"
     return dataclasses.replace(res, review=", ".join(filter(None, [res.review, why])))
 
 
-def judge(ex: Exercise, item, *, probes=None, attempt: int = 0, secret: bytes | None = None) -> Result:
-    """The verdict on one answer read as plain data (by ``read_answer``, here or in a kernel).
+def judge(ex: Exercise, reading, *, probes=None, attempt: int = 0,
+          secret: bytes | None = None) -> Result:
+    """The verdict on one answer's Reading (or its JSON form, as ``read_answer`` gives it, here or
+    in a kernel).
 
     ``probes`` are the inputs a function answer was called on (the public ones by default);
-    ``secret`` adds the hidden sympy sample points.  Never raises because of ``item``.
+    ``secret`` adds the hidden sympy sample points.  Never raises because of ``reading``.
     """
     try:
-        if type(item) is not dict:
+        try:
+            reading = reading_of(reading)
+        except RecordError:
             return result(ex, "invalid", "The answer could not be read.")
-        if item.get("missing"):
-            if item.get("cell_error"):
-                return result(ex, "invalid", f"`{ex.variable}` is not defined: {item['cell_error']}, "
+        if reading.outcome == MISSING:
+            if reading.why:
+                return result(ex, "invalid", f"`{ex.variable}` is not defined: {reading.why}, "
                               "so it never ran. Fix that cell.")
             return result(ex, "not-attempted", f"`{ex.variable}` is not defined in the notebook.")
-        if item.get("not_attempted") or item.get("tree") == "not-attempted":
+        if reading.outcome == NOT_ATTEMPTED:
             return not_attempted(ex)
-        if "invalid" in item:
-            return result(ex, "invalid", f"Expected {ex.expects}: {str(item['invalid'])[:300]}.")
-        if ex.kind == "sympy" and "tree" in item:
-            res = judge_tree(ex, item["tree"], attempt, bool(item.get("from_list")), secret)
-        elif ex.kind in ("function", "value") and "records" in item:
-            res = judge_records(ex, item["records"], probes, attempt, item.get("with_reference"))
-            res = _delegated(res, item.get("orientlab_calls"))
+        if reading.outcome == INVALID:
+            return result(ex, "invalid", f"Expected {ex.expects}: {reading.why[:300]}.")
+        if ex.kind == "sympy" and reading.outcome == TREE:
+            res = judge_tree(ex, reading.tree, attempt, reading.from_list, secret)
+        elif ex.kind in ("function", "value") and reading.outcome == RECORDS:
+            res = judge_records(ex, reading.records, probes, attempt, reading.with_reference)
+            res = _delegated(res, reading.orientlab_calls)
         else:
             return result(ex, "invalid", "The answer could not be read.")
-        return _tampered(res, item.get("tampered"))
+        return _tampered(res, reading.tampered)
     except KeyboardInterrupt:
         raise
     except BaseException as exc:  # noqa: BLE001 - whatever the data, only this exercise is lost
@@ -398,10 +428,10 @@ def _read_and_judge(ex: Exercise, answer, attempt: int = 0) -> Result:
                       f"cell that defines it failed ({why}). Fix that cell, run it, then this check.")
     probes = ex.all_probes()
     try:
-        item = read_answer(answer, ex.kind, [p.args for p in probes], depends=dependencies(ex))
+        reading = read_answer(answer, ex.kind, [p.args for p in probes], depends=dependencies(ex))
     except Exception as exc:  # noqa: BLE001 - e.g. no process could be forked
-        item = {"invalid": f"the answer could not be read ({type(exc).__name__})"}
-    return judge(ex, item, probes=probes, attempt=attempt)
+        reading = Reading(INVALID, why=f"the answer could not be read ({type(exc).__name__})")
+    return judge(ex, reading, probes=probes, attempt=attempt)
 
 
 
@@ -468,7 +498,8 @@ JUDGE_SECONDS = 30
 
 
 def judge_payload(exercises, payload, reason: str, secret: bytes | None = None) -> list[dict]:
-    """Results (as dicts) of a notebook's exercises from what the grading kernel read back.
+    """Results (as dicts) of a notebook's exercises from what the grading kernel read back
+    (``payload``: exercise id -> the JSON form of its Reading).
 
     The grader's entry into the same :func:`judge` as a notebook's ``check()``, on the public and
     the hidden inputs.  Whatever the payload holds, each exercise costs at most
@@ -477,14 +508,14 @@ def judge_payload(exercises, payload, reason: str, secret: bytes | None = None) 
     """
     out = []
     for ex in exercises:
-        item = payload.get(ex.id) if isinstance(payload, dict) else None
-        if type(item) is not dict:
+        reading = payload.get(ex.id) if isinstance(payload, dict) else None
+        if type(reading) is not dict:
             why = reason or "the answer could not be read back"
             out.append(result(ex, "invalid", f"Not graded: {why}.").to_dict())
             continue
         try:
             with time_limit(JUDGE_SECONDS):
-                res = judge(ex, item, probes=ex.all_probes(secret), secret=secret).to_dict()
+                res = judge(ex, reading, probes=ex.all_probes(secret), secret=secret).to_dict()
         except (Exception, CallTimeout) as exc:  # noqa: BLE001, B030 - costs only this exercise
             res = result(ex, "invalid", f"The answer could not be judged ({type(exc).__name__}).").to_dict()
         out.append(res)

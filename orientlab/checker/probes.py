@@ -1,8 +1,10 @@
 """Reading a student's answer into plain data, under a time limit the answer cannot disable.
 
 This module is self-contained on purpose: besides the student's process (``check``), its
-source runs inside a grading kernel next to :mod:`orientlab.checker.coerce`, so it imports
-nothing from orientlab at run time there.
+source runs inside a grading kernel next to :mod:`orientlab.checker.coerce` and
+:mod:`orientlab.checker.vocabulary`, so it imports nothing from orientlab at run time there.  What
+it returns is plain JSON in that vocabulary's words; the judge types it
+(:class:`orientlab.checker.reading.Reading`).
 
 Everything that touches the student's object (calling a function answer, reading its result,
 walking a sympy answer's tree) runs in a forked child process (:func:`run_isolated`) that the
@@ -28,8 +30,25 @@ from contextlib import contextmanager
 
 import numpy as np
 
-if __package__:  # inside orientlab; in a grading kernel the coerce source is loaded first
+if __package__:  # inside orientlab; in a grading kernel the coerce and vocabulary sources come first
     from .coerce import AnswerError, answer_tree, to_nested  # noqa: F401
+    from .vocabulary import (
+        DIED,
+        ERROR,
+        FROM_LIST,
+        FUNCTION,
+        INVALID,
+        NOT_ATTEMPTED,
+        OK,
+        ORIENTLAB_CALLS,
+        RECORDS,
+        SKIPPED,
+        SYMPY,
+        TIMEOUT,
+        TREE,
+        UNFINISHED,
+        WITH_REFERENCE,
+    )
 
 #: Seconds one call of a student's function may take.
 CALL_TIME_LIMIT = 2.0
@@ -270,7 +289,7 @@ def _call_records(func, probe_args, seconds):
                 warnings.simplefilter("ignore")
                 record = _one_record(func, fresh)
         except CallTimeout as exc:
-            yield {"error": f"timeout: {exc}"}
+            yield {TIMEOUT: str(exc)}
             return
         yield record
 
@@ -282,19 +301,28 @@ def _one_record(func, args) -> dict:
     except CallTimeout:
         raise
     except RecursionError:
-        return {"error": "RecursionError: maximum recursion depth exceeded"}
+        return _raised("RecursionError: maximum recursion depth exceeded")
     except BaseException as exc:  # noqa: BLE001 - a student's function may raise anything
-        return {"error": exception_text(exc)}
+        return _raised(exception_text(exc))
     if value is Ellipsis:
-        return {"not_attempted": True}
+        return {NOT_ATTEMPTED: True}
     try:
-        return {"ok": to_nested(value)}
+        return {OK: to_nested(value)}
     except CallTimeout:
         raise
     except AnswerError as exc:
-        return {"invalid": str(exc)[:300]}
+        return {INVALID: str(exc)[:300]}
     except BaseException as exc:  # noqa: BLE001 - reading a hostile object
-        return {"invalid": f"could not read the result ({type(exc).__name__})"}
+        return {INVALID: f"could not read the result ({type(exc).__name__})"}
+
+
+def _raised(text: str) -> dict:
+    """The record of a call that raised (``text``: :func:`exception_text`): UNFINISHED when what
+    it raised is about a ``...`` it used (``'ellipsis'``: an answer it calls returns ``...``),
+    else ERROR.  Classified here, once, from the exception's message: the judge reads the
+    outcome."""
+    unfinished = "'ellipsis'" in text or "ellipsis" in text.split(":")[-1]
+    return {UNFINISHED if unfinished else ERROR: text}
 
 
 #: Modules of orientlab's implementation: an answer that calls into them (other than through
@@ -321,7 +349,7 @@ def _profiler(found: set):
 
 
 def _watched_records(func, probe_args, seconds):
-    """_call_records, then ``{"orientlab_calls": [...]}``: what of orientlab's implementation the
+    """_call_records, then ``{ORIENTLAB_CALLS: [...]}``: what of orientlab's implementation the
     answer called (recorded with sys.setprofile, in the reading child)."""
     found: set = set()
     sys.setprofile(_profiler(found))
@@ -329,19 +357,20 @@ def _watched_records(func, probe_args, seconds):
         yield from _call_records(func, probe_args, seconds)
     finally:
         sys.setprofile(None)
-    yield {"orientlab_calls": sorted(found)}
+    yield {ORIENTLAB_CALLS: sorted(found)}
 
 
 def run_probes(func, probe_args, seconds=CALL_TIME_LIMIT, total=None, calls=None) -> list:
     """Call ``func`` on each argument tuple in an isolated child; one plain-data record per call.
 
-    Records: ``{"ok": nested floats}``, ``{"not_attempted": True}`` (the function
-    returned ``...``), ``{"error": "ExcType: message"}`` or ``{"invalid": message}``
-    (the result could not be read as numbers).  Arguments are fresh float arrays, so a
-    function that modifies its inputs changes nothing else.  After a timeout (one call past
+    Records, each ``{outcome: value or text}`` (the call outcomes of
+    :mod:`orientlab.checker.vocabulary`): ``{OK: nested floats}``, ``{NOT_ATTEMPTED: True}`` (the
+    function returned ``...``), ``{ERROR: "ExcType: message"}`` (or UNFINISHED), ``{INVALID:
+    message}`` (the result could not be read as numbers).  Arguments are fresh float arrays, so
+    a function that modifies its inputs changes nothing else.  After a TIMEOUT (one call past
     ``seconds``, or all calls past ``total``, by default :func:`calls_budget`) the remaining
-    calls are skipped; a child that died is reported on the call it died in.  ``calls``, a
-    list, receives the orientlab implementation functions the answer called.
+    calls are SKIPPED; a child that DIED is reported on the call it died in.  ``calls``, a list,
+    receives the orientlab implementation functions the answer called.
     """
     probe_args = list(probe_args)
     total = calls_budget(len(probe_args)) if total is None else total
@@ -349,19 +378,17 @@ def run_probes(func, probe_args, seconds=CALL_TIME_LIMIT, total=None, calls=None
                                max(float(total), float(seconds)) + 0.3)
     values = [r for r in values if type(r) is dict]
     if calls is not None:
-        calls.extend(str(c)[:80] for r in values if type(r.get("orientlab_calls")) is list
-                     for c in r["orientlab_calls"][:20])
-    records = [r for r in values if "orientlab_calls" not in r][:len(probe_args)]
+        calls.extend(str(c)[:80] for r in values if type(r.get(ORIENTLAB_CALLS)) is list
+                     for c in r[ORIENTLAB_CALLS][:20])
+    records = [r for r in values if ORIENTLAB_CALLS not in r][:len(probe_args)]
     if len(records) < len(probe_args):
-        if end == "timeout" or (records and str(records[-1].get("error", "")).startswith("timeout")):
-            first = {"error": f"timeout: all calls together took longer than {total:g} s"}
-        else:
-            first = {"error": "died: your function ended the process (os._exit, a signal or "
-                              "running out of memory)"}
-        if not (records and str(records[-1].get("error", "")).startswith("timeout")):
-            records.append(first)
+        if not (records and TIMEOUT in records[-1]):
+            records.append({TIMEOUT: f"all calls together took longer than {total:g} s"}
+                           if end == "timeout" else
+                           {DIED: "your function ended the process (os._exit, a signal or running "
+                                  "out of memory)"})
         while len(records) < len(probe_args):
-            records.append({"error": "skipped after a timeout"})
+            records.append({SKIPPED: "skipped after a timeout"})
     return records
 
 
@@ -389,34 +416,37 @@ def _records_with_references(func, probe_args, seconds, total, depends) -> list 
 
 
 def _read_value(value, kind):
-    if kind == "sympy":
-        yield {"tree": answer_tree(value), "from_list": type(value) in (list, tuple)}
+    if kind == SYMPY:
+        tree = answer_tree(value)
+        yield {NOT_ATTEMPTED: True} if tree == "not-attempted" else \
+            {TREE: tree, FROM_LIST: type(value) in (list, tuple)}
     else:
-        yield {"records": [{"ok": to_nested(value)}]}
+        yield {RECORDS: [{OK: to_nested(value)}]}
 
 
 def _read_guarded(value, kind):
     try:
         yield from _read_value(value, kind)
     except AnswerError as exc:
-        yield {"invalid": str(exc)[:300]}
+        yield {INVALID: str(exc)[:300]}
     except BaseException as exc:  # noqa: BLE001 - a hostile object
-        yield {"invalid": f"could not read the answer ({type(exc).__name__})"}
+        yield {INVALID: f"could not read the answer ({type(exc).__name__})"}
 
 
 def read_answer(value, kind: str, probe_args, seconds=CALL_TIME_LIMIT, total=None, depends=None) -> dict:
-    """One answer as plain data: the same in ``check()`` and in the grader's kernel.
+    """One answer as plain data, a reading (:mod:`orientlab.checker.vocabulary`): the same in
+    ``check()`` and in the grader's kernel.
 
-    ``{"not_attempted": True}``, ``{"invalid": why}``, ``{"tree": ..., "from_list": bool}`` for a
-    sympy answer, or ``{"records": [...]}`` for a value or a function answer.  ``total``: the
+    ``{NOT_ATTEMPTED: True}``, ``{INVALID: why}``, ``{TREE: ..., FROM_LIST: bool}`` for a
+    sympy answer, or ``{RECORDS: [...]}`` for a value or a function answer.  ``total``: the
     seconds for all calls (default :func:`calls_budget`) or for reading a value
     (default :data:`ANSWER_TIME_LIMIT`).  ``depends`` (name -> [module, attribute]): the other
     answers a function answer calls; its records with them replaced by the references are added
-    as ``"with_reference"``, so a mistake is blamed on the function at fault.
+    as WITH_REFERENCE, so a mistake is blamed on the function at fault.
     """
     if value is Ellipsis:
-        return {"not_attempted": True}
-    if kind == "function":
+        return {NOT_ATTEMPTED: True}
+    if kind == FUNCTION:
         try:
             is_callable = callable(value)
         except BaseException:  # noqa: BLE001
@@ -426,21 +456,21 @@ def read_answer(value, kind: str, probe_args, seconds=CALL_TIME_LIMIT, total=Non
                 name = type(value).__name__
             except BaseException:  # noqa: BLE001
                 name = "object"
-            return {"invalid": f"a {str(name)[:40]} cannot be called"}
+            return {INVALID: f"a {str(name)[:40]} cannot be called"}
         calls: list = []
-        data = {"records": run_probes(value, probe_args, seconds, total, calls)}
+        reading = {RECORDS: run_probes(value, probe_args, seconds, total, calls)}
         if calls:
-            data["orientlab_calls"] = calls
+            reading[ORIENTLAB_CALLS] = calls
         if depends:
             budget = calls_budget(len(probe_args)) if total is None else total
             fixed = _records_with_references(value, list(probe_args), seconds, budget, depends)
             if fixed is not None:
-                data["with_reference"] = fixed
-        return data
+                reading[WITH_REFERENCE] = fixed
+        return reading
     total = ANSWER_TIME_LIMIT if total is None else total
     got, end = run_isolated(lambda: _read_guarded(value, kind), total)
     if got and type(got[0]) is dict:
         return got[0]
     if end == "timeout":
-        return {"invalid": f"reading the answer took longer than {total:g} s"}
-    return {"invalid": "reading the answer ended the process"}
+        return {INVALID: f"reading the answer took longer than {total:g} s"}
+    return {INVALID: "reading the answer ended the process"}

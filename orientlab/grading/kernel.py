@@ -41,6 +41,7 @@ from traitlets import Dict, default
 from ..checker import coerce as _coerce
 from ..checker import probes as _probes
 from ..checker import stale
+from ..checker import vocabulary as _vocabulary
 from ..checker.core import dependencies
 from ..checker.exercises import REGISTRY, Exercise
 from . import pristine
@@ -89,11 +90,12 @@ class OutputBudgetExceeded(Exception):
     """A kernel sent more than :data:`OUTPUT_BUDGET` bytes of messages."""
 
 # Code run inside the kernel, loaded afresh by each extraction cell into a namespace of its own
-# (never bound in the student's globals, so nothing waiting for it can replace it): the coerce,
-# probes and pristine modules' own sources (self-contained), so a student who patched orientlab
-# in the kernel changes only their own data.  The result is written by an encoder of its own, not
-# by ``json`` (which the kernel may have changed), with the names of any watched object that
-# differs from the grader's (``tampered``: flagged for review).
+# (never bound in the student's globals, so nothing waiting for it can replace it): the vocabulary,
+# coerce, probes and pristine modules' own sources (self-contained), so a student who patched
+# orientlab in the kernel changes only their own data.  The reading is written in the vocabulary's
+# words (MISSING, TAMPERED: names its source defined in the same namespace) by an encoder of its
+# own, not by ``json`` (which the kernel may have changed), with the names of any watched object
+# that differs from the grader's (TAMPERED: flagged for review).
 _EXTRACT = r'''
 def _text(s):
     out = []
@@ -136,20 +138,21 @@ def _encode(obj, depth=0):
 def extract(user_ns, item, nonce):
     import builtins
     if item["variable"] not in user_ns:
-        data = {"missing": True}
+        reading = {MISSING: True}
     else:
-        data = read_answer(user_ns[item["variable"]], item["kind"], item.get("probes", []),
-                           item["seconds"], item["total"], item.get("depends"))
+        reading = read_answer(user_ns[item["variable"]], item["kind"], item.get("probes", []),
+                              item["seconds"], item["total"], item.get("depends"))
     tampered = changed(item.get("pristine", {}))
     if tampered:
-        data["tampered"] = tampered
-    builtins.print(nonce + _encode(data) + nonce)
+        reading[TAMPERED] = tampered
+    builtins.print(nonce + _encode(reading) + nonce)
 '''
 
 
 def kernel_sources() -> list[str]:
     """The sources executed (each on its own) in the kernel to read answers back."""
-    return [inspect.getsource(_coerce), inspect.getsource(_probes), inspect.getsource(pristine), _EXTRACT]
+    return [inspect.getsource(_vocabulary), inspect.getsource(_coerce), inspect.getsource(_probes),
+            inspect.getsource(pristine), _EXTRACT]
 
 
 def _probe_json(a):
@@ -742,6 +745,8 @@ def _execute_extra(client, nb, cell, seconds) -> bool:
 
 
 def _parse(outputs, nonce) -> dict | None:
+    """The reading (its JSON form) an extraction cell printed between two copies of ``nonce``,
+    or None; judging checks its form (:class:`orientlab.checker.reading.Reading`)."""
     text = "".join(o.get("text", "") for o in outputs if o.get("output_type") == "stream"
                    and o.get("name") == "stdout")
     parts = text.split(nonce)
@@ -874,10 +879,7 @@ def run_notebook(nb, folder: Path, exercises: list[Exercise], *, cell_timeout: f
                 report.reasons.append(s.reason)
             if s.failed_item is not None:
                 item = next(p for p in pending if p["id"] == s.failed_item)
-                payload[s.failed_item] = ({"records": [{"error": "timeout: reading the answer back "
-                                                        "did not finish"}] * len(item["probes"])}
-                                          if item["kind"] == "function" else
-                                          {"invalid": "reading the answer back did not finish"})
+                payload[s.failed_item] = unfinished_reading(item)
             elif s.failed_cell is not None:
                 # keep the answers given before the failure: run only the cells before it; if the
                 # same cell fails again (the kernel died after it), leave that cell out as well
@@ -899,21 +901,33 @@ def run_notebook(nb, folder: Path, exercises: list[Exercise], *, cell_timeout: f
     return report
 
 
+def unfinished_reading(item: dict) -> dict:
+    """The reading of the answer ``item`` asked for when reading it back did not finish: every
+    call timed out (a function), or it could not be read (a value)."""
+    if item["kind"] != _vocabulary.FUNCTION:
+        return {_vocabulary.INVALID: "reading the answer back did not finish"}
+    return {_vocabulary.RECORDS: [{_vocabulary.TIMEOUT: "reading the answer back did not finish"}]
+            * len(item["probes"])}
+
+
 def _name_failed_cells(nb, payload: dict, exercises, cell_errors: dict, stopped: dict | None = None) -> None:
-    """For an answer left undefined, why (in its item): the cell that defines it and what it raised,
-    or the cell where the run stopped before reaching it (a timeout, a dead kernel)."""
+    """For an answer left undefined, why (in its reading): the cell that defines it and what it
+    raised, or the cell where the run stopped before reaching it (a timeout, a dead kernel)."""
     for ex in exercises:
-        item = payload.get(ex.id)
-        if type(item) is not dict or not item.get("missing"):
+        reading = payload.get(ex.id)
+        if type(reading) is not dict or not reading.get(_vocabulary.MISSING):
             continue
         defining = [i for i in range(len(nb.cells)) if nb.cells[i].cell_type == "code"
                     and stale.defines(nb.cells[i].source, ex.variable)]
         raised = [i for i in defining if i in cell_errors]
         before = [k for k in (stopped or {}) if defining and k <= defining[-1]]
         if raised:
-            item["cell_error"] = f"cell {raised[-1]} raised {cell_errors[raised[-1]]}"
+            why = f"cell {raised[-1]} raised {cell_errors[raised[-1]]}"
         elif before:
-            item["cell_error"] = f"the run stopped at cell {min(before)} ({stopped[min(before)]})"
+            why = f"the run stopped at cell {min(before)} ({stopped[min(before)]})"
+        else:
+            continue
+        reading[_vocabulary.CELL_ERROR] = why
 
 
 def notebook_exercises(notebook: str) -> list[Exercise]:
