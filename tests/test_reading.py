@@ -135,3 +135,24 @@ def test_the_vocabulary_imports_nothing_so_it_runs_in_a_grading_kernel():
     assert not [n for n in ast.walk(tree) if isinstance(n, (ast.Import, ast.ImportFrom))]
     assert set(vocabulary.READING_OUTCOMES) <= set(vocabulary.READING_KEYS)
     assert set(vocabulary.READER_TEXT) <= set(vocabulary.CALL_OUTCOMES)
+
+
+def test_the_kernel_gets_the_reading_code_line_for_line_and_under_pyzmqs_copy_threshold():
+    """What the kernel executes is each module's source without docstrings and comments, every
+    line where the file has it (a line number in a message reads as in check()); every
+    extraction cell, hidden inputs included, stays under 64 KiB (pyzmq sends a larger message
+    with a thread, which a kernel at its process limit cannot start)."""
+    from orientlab.checker import coerce, probes
+    from orientlab.grading import kernel, pristine
+
+    modules = (vocabulary, coerce, probes, pristine)
+    for module, sent in zip(modules, kernel.kernel_sources(), strict=False):
+        lines, kept = inspect.getsource(module).split("\n"), sent.split("\n")
+        assert len(kept) == len(lines)
+        code = [i for i, line in enumerate(kept) if line.strip() not in ("", '""')]
+        assert len(code) > 5 and all(lines[i].startswith(kept[i]) for i in code), module.__name__
+        assert sum(kept[i] == lines[i] for i in code) > 0.8 * len(code), module.__name__
+    for ex in REGISTRY.values():
+        [item] = kernel.extraction_spec([ex], 2.0, b"k" * 32)
+        cell = kernel.extraction_code(item, "@@" + "0" * 32 + "@@")
+        assert len(json.dumps(cell)) < 65536 - 1024, ex.id

@@ -12,8 +12,10 @@ else: no pickle, no eval, no sympify of the kernel's strings.
 
 from __future__ import annotations
 
+import ast
 import asyncio
 import inspect
+import io
 import json
 import os
 import secrets
@@ -24,6 +26,7 @@ import subprocess
 import sys
 import tempfile
 import time
+import tokenize
 from dataclasses import dataclass, field
 from pathlib import Path
 from queue import Empty
@@ -149,10 +152,32 @@ def extract(user_ns, item, nonce):
 '''
 
 
+def _lean(source: str) -> str:
+    """``source`` without its comments and the text of its docstrings, line for line (a line number
+    in the kernel is the file's, so a message quoting one reads as in ``check()``)."""
+    lines = source.split("\n")
+    for node in ast.walk(ast.parse(source)):
+        body = getattr(node, "body", None)
+        first = body[0] if isinstance(body, list) and body else None
+        if isinstance(node, (ast.Module, ast.ClassDef, ast.FunctionDef, ast.AsyncFunctionDef)) \
+                and isinstance(first, ast.Expr) and isinstance(first.value, ast.Constant) \
+                and isinstance(first.value.value, str):
+            start, end = first.lineno - 1, first.end_lineno - 1
+            lines[start] = lines[start][:first.col_offset] + '""'
+            lines[start + 1:end + 1] = [""] * (end - start)
+    for token in tokenize.generate_tokens(io.StringIO(source).readline):
+        if token.type == tokenize.COMMENT:
+            row, col = token.start
+            lines[row - 1] = lines[row - 1][:col].rstrip()
+    return "\n".join(lines)
+
+
 def kernel_sources() -> list[str]:
-    """The sources executed (each on its own) in the kernel to read answers back."""
-    return [inspect.getsource(_vocabulary), inspect.getsource(_coerce), inspect.getsource(_probes),
-            inspect.getsource(pristine), _EXTRACT]
+    """The sources executed (each on its own) in the kernel to read answers back, without their
+    docstrings and comments (:func:`_lean`): an extraction cell must stay under pyzmq's zero-copy
+    threshold (64 KiB), above which sending it needs a thread that a kernel at its process limit
+    (a fork bomb) cannot start, and the grader receives a message whose signature does not match."""
+    return [_lean(inspect.getsource(m)) for m in (_vocabulary, _coerce, _probes, pristine)] + [_EXTRACT]
 
 
 def _probe_json(a):
