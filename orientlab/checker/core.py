@@ -36,10 +36,8 @@ from .vocabulary import (
     NOT_ATTEMPTED,
     OK,
     READER_TEXT,
-    RECORDS,
     SKIPPED,
     TIMEOUT,
-    TREE,
     UNFINISHED,
 )
 
@@ -60,7 +58,7 @@ def _exercise(exercise_id) -> Exercise:
 
 
 def _subject(ex) -> str:
-    return "your matrix" if ex.kind == "value" else "your function"
+    return ex.answer_kind.subject(ex)
 
 
 def _quiet(fn, *args):
@@ -195,8 +193,7 @@ def _raw_diagnosis(ex, records, probes):
 # --- judging --------------------------------------------------------------------------------
 
 def not_attempted(ex) -> Result:
-    verb = "define" if ex.kind == "function" else "assign"
-    return result(ex, "not-attempted", f"Not attempted yet: {verb} {ex.expects} "
+    return result(ex, "not-attempted", f"Not attempted yet: {ex.answer_kind.verb} {ex.expects} "
                   f"(`{ex.variable}`) in place of `...`.")
 
 
@@ -308,9 +305,8 @@ def judge_records(ex: Exercise, records, probes=None, attempt: int = 0,
             extra = ""
             if ex.output == "vector" and "(4,)" in str(exc):
                 extra = " Return the vector part of q p q* (three numbers), not the whole quaternion."
-            where = "" if ex.kind == "value" else f"For {p.label} "
             why = "" if "hidden" in p.tags else f": {exc}"
-            return result(ex, "invalid", f"{where}{_subject(ex) if where else 'This'} is the wrong "
+            return result(ex, "invalid", f"{ex.answer_kind.wrong_kind(ex, p)} is the wrong "
                           f"kind of value{why}.{extra}")
     refs = _reference_outputs(ex, probes)
     if ex.accept is not None:
@@ -323,15 +319,8 @@ def judge_records(ex: Exercise, records, probes=None, attempt: int = 0,
         if ex.notes_if_negated and any(np.abs(o - ref).max() > out.tol
                                        for o, ref in zip(outputs, refs, strict=True)):
             notes.append(ex.notes_if_negated)
-        hidden = sum("hidden" in p.tags for p in probes)
-        off = sum(not s for s in same)
-        text = "This is the matrix asked for." if ex.kind == "value" else (
-            f"Right on all {len(probes) - hidden} test inputs, including the edge cases, and slightly "
-            f"off on {off} of {hidden} hidden grading inputs: your points stand, and the instructor "
-            "will look at it." if off else
-            f"Right on all {len(probes)} test inputs, including the edge cases"
-            + (f" and {hidden} hidden grading inputs." if hidden else "."))
-        return result(ex, "correct", text, notes=notes, review=review)
+        return result(ex, "correct", ex.answer_kind.right(ex, probes, same), notes=notes,
+                      review=review)
     if with_reference is not None and _right_with_references(ex, out, with_reference, probes, refs):
         return _dependency_result(ex, attempt)
     wrong = [not s for s in same]
@@ -348,16 +337,11 @@ def judge_records(ex: Exercise, records, probes=None, attempt: int = 0,
         return result(ex, "incorrect", f"Nearly: the results are right to about {decade(LOW_PRECISION)} "
                       f"but not to {decade(out.tol)}. Is something computed in float32, or rounded? Use "
                       "float64 (numpy's default) and keep every digit.", "low precision", attempt=attempt)
-    bad = [p.label for s, p in zip(same, probes, strict=True) if not s]
-    if ex.kind == "value":
-        return result(ex, "incorrect", f"Not yet: this is not {ex.expects}.", "unknown",
-                      attempt=attempt)
-    return result(ex, "incorrect",
-                  f"Wrong for {len(bad)} of {len(probes)} test inputs, for example {bad[0]}; "
-                  f"right for {len(probes) - len(bad)}.", "unknown", attempt=attempt)
+    return result(ex, "incorrect", ex.answer_kind.wrong(ex, probes, same), "unknown",
+                  attempt=attempt)
 
 
-def _delegated(res: Result, calls: tuple) -> Result:
+def delegated(res: Result, calls: tuple) -> Result:
     """``res`` with a note (and a reason to review) when the answer called orientlab's own
     implementation while it was checked."""
     if not calls:
@@ -402,13 +386,10 @@ def judge(ex: Exercise, reading, *, probes=None, attempt: int = 0,
             return not_attempted(ex)
         if reading.outcome == INVALID:
             return result(ex, "invalid", f"Expected {ex.expects}: {reading.why[:300]}.")
-        if ex.kind == "sympy" and reading.outcome == TREE:
-            res = judge_tree(ex, reading.tree, attempt, reading.from_list, secret)
-        elif ex.kind in ("function", "value") and reading.outcome == RECORDS:
-            res = judge_records(ex, reading.records, probes, attempt, reading.with_reference)
-            res = _delegated(res, reading.orientlab_calls)
-        else:
+        kind = ex.answer_kind
+        if reading.outcome != kind.judged_from:
             return result(ex, "invalid", "The answer could not be read.")
+        res = kind.judge(ex, reading, probes=probes, attempt=attempt, secret=secret)
         return _tampered(res, reading.tampered)
     except KeyboardInterrupt:
         raise

@@ -1,6 +1,7 @@
 """What an answer may be, and when two answers are the same: one place for shapes and tolerances.
 
-An exercise's answer is one of three kinds (``Exercise.kind``):
+An exercise's answer is one of three kinds (``Exercise.kind``; the objects that read, judge and
+name each are :mod:`orientlab.checker.answers`):
 
 * ``"sympy"``: a 3x3 symbolic matrix, judged by :mod:`orientlab.checker.symbolic_judge`;
 * ``"value"``: numbers typed or computed in a cell (e.g. a reflection matrix);
@@ -30,7 +31,7 @@ a zero imaginary part are read as real.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -63,12 +64,14 @@ def decade(x: float) -> str:
 
 @dataclass(frozen=True)
 class Output:
-    """One kind of numeric result: its name, shape, description and tolerance."""
+    """One kind of numeric result: its name, shape, description, tolerance, and the noun a
+    message calls it by ("your quaternion")."""
 
     name: str
     shape: tuple
     what: str
     tol: float = COMPUTED
+    noun: str = "result"
 
     def read(self, nested) -> np.ndarray:
         """A float array of ``shape`` from plain data; AnswerError says what was expected."""
@@ -82,7 +85,7 @@ class Output:
         return float(np.abs(a - b).max()) <= tol * max(1.0, float(np.abs(b).max()))
 
     def with_tol(self, tol: float) -> Output:
-        return type(self)(self.name, self.shape, self.what, tol)
+        return replace(self, tol=tol)
 
 
 def _rotation_defect(m: np.ndarray) -> float:
@@ -168,19 +171,21 @@ def _flat(nested) -> list:
 
 
 OUTPUTS = {
-    "matrix": MatrixOutput("matrix", (3, 3), "a 3x3 matrix"),
-    "vector": Output("vector", (3,), "a 3-vector"),
-    "quaternion": QuaternionOutput("quaternion", (4,), "a quaternion [q0, q1, q2, q3]"),
-    "quaternion-exact": Output("quaternion-exact", (4,), "a quaternion [q0, q1, q2, q3]"),
-    "rpy": RpyOutput("rpy", (3,), "three angles (roll, pitch, yaw)"),
-    "axis-angle": AxisAngleOutput("axis-angle", (4,), "a pair (axis, angle)"),
+    "matrix": MatrixOutput("matrix", (3, 3), "a 3x3 matrix", noun="matrix"),
+    "vector": Output("vector", (3,), "a 3-vector", noun="vector"),
+    "quaternion": QuaternionOutput("quaternion", (4,), "a quaternion [q0, q1, q2, q3]",
+                                   noun="quaternion"),
+    "quaternion-exact": Output("quaternion-exact", (4,), "a quaternion [q0, q1, q2, q3]",
+                               noun="quaternion"),
+    "rpy": RpyOutput("rpy", (3,), "three angles (roll, pitch, yaw)", noun="roll-pitch-yaw triple"),
+    "axis-angle": AxisAngleOutput("axis-angle", (4,), "a pair (axis, angle)", noun="axis-angle pair"),
 }
 
 
 def output_of(ex) -> Output:
-    """The output kind of an exercise, with the typed-value tolerance for ``"value"`` answers."""
-    out = OUTPUTS[ex.output]
-    return out.with_tol(TYPED) if ex.kind == "value" else out
+    """The output kind of an exercise, with the tolerance its kind of answer is judged to (the
+    typed-value tolerance for ``"value"`` answers)."""
+    return ex.answer_kind.output(ex)
 
 
 def plain(value) -> np.ndarray:

@@ -47,6 +47,7 @@ if __package__:  # inside orientlab; in a grading kernel the coerce and vocabula
         TIMEOUT,
         TREE,
         UNFINISHED,
+        VALUE,
         WITH_REFERENCE,
     )
 
@@ -415,22 +416,76 @@ def _records_with_references(func, probe_args, seconds, total, depends) -> list 
     return records if end == "done" and len(records) == len(probe_args) else None
 
 
-def _read_value(value, kind):
-    if kind == SYMPY:
-        tree = answer_tree(value)
-        yield {NOT_ATTEMPTED: True} if tree == "not-attempted" else \
-            {TREE: tree, FROM_LIST: type(value) in (list, tuple)}
-    else:
-        yield {RECORDS: [{OK: to_nested(value)}]}
+def _tree_reading(value):
+    """A sympy answer's reading (in the reading child)."""
+    tree = answer_tree(value)
+    yield {NOT_ATTEMPTED: True} if tree == "not-attempted" else \
+        {TREE: tree, FROM_LIST: type(value) in (list, tuple)}
 
 
-def _read_guarded(value, kind):
+def _numbers_reading(value):
+    """A value answer's reading: one call record, its numbers (in the reading child)."""
+    yield {RECORDS: [{OK: to_nested(value)}]}
+
+
+def _read_guarded(reader, value):
     try:
-        yield from _read_value(value, kind)
+        yield from reader(value)
     except AnswerError as exc:
         yield {INVALID: str(exc)[:300]}
     except BaseException as exc:  # noqa: BLE001 - a hostile object
         yield {INVALID: f"could not read the answer ({type(exc).__name__})"}
+
+
+def _read_once(reader, value, total):
+    """The reading of an answer that is not called (``reader``: how), in a child under ``total``
+    seconds (default :data:`ANSWER_TIME_LIMIT`)."""
+    total = ANSWER_TIME_LIMIT if total is None else total
+    got, end = run_isolated(lambda: _read_guarded(reader, value), total)
+    if got and type(got[0]) is dict:
+        return got[0]
+    if end == "timeout":
+        return {INVALID: f"reading the answer took longer than {total:g} s"}
+    return {INVALID: "reading the answer ended the process"}
+
+
+def _read_calls(func, probe_args, seconds, total, depends):
+    """The reading of a function answer: a call record per input (see :func:`read_answer`)."""
+    try:
+        is_callable = callable(func)
+    except BaseException:  # noqa: BLE001
+        is_callable = False
+    if not is_callable:
+        try:
+            name = type(func).__name__
+        except BaseException:  # noqa: BLE001
+            name = "object"
+        return {INVALID: f"a {str(name)[:40]} cannot be called"}
+    calls: list = []
+    reading = {RECORDS: run_probes(func, probe_args, seconds, total, calls)}
+    if calls:
+        reading[ORIENTLAB_CALLS] = calls
+    if depends:
+        budget = calls_budget(len(probe_args)) if total is None else total
+        fixed = _records_with_references(func, list(probe_args), seconds, budget, depends)
+        if fixed is not None:
+            reading[WITH_REFERENCE] = fixed
+    return reading
+
+
+def _read_tree(value, probe_args, seconds, total, depends):
+    """The reading of a sympy answer: its tree (see :func:`read_answer`)."""
+    return _read_once(_tree_reading, value, total)
+
+
+def _read_numbers(value, probe_args, seconds, total, depends):
+    """The reading of a value answer: one call record of its numbers (see :func:`read_answer`)."""
+    return _read_once(_numbers_reading, value, total)
+
+
+#: How an answer of each kind is read, by the kind's name: the reading runs where the checker's
+#: answer kinds (:mod:`orientlab.checker.answers`) may not be, in a grading kernel.
+READERS = {FUNCTION: _read_calls, SYMPY: _read_tree, VALUE: _read_numbers}
 
 
 def read_answer(value, kind: str, probe_args, seconds=CALL_TIME_LIMIT, total=None, depends=None) -> dict:
@@ -438,39 +493,12 @@ def read_answer(value, kind: str, probe_args, seconds=CALL_TIME_LIMIT, total=Non
     ``check()`` and in the grader's kernel.
 
     ``{NOT_ATTEMPTED: True}``, ``{INVALID: why}``, ``{TREE: ..., FROM_LIST: bool}`` for a
-    sympy answer, or ``{RECORDS: [...]}`` for a value or a function answer.  ``total``: the
-    seconds for all calls (default :func:`calls_budget`) or for reading a value
-    (default :data:`ANSWER_TIME_LIMIT`).  ``depends`` (name -> [module, attribute]): the other
-    answers a function answer calls; its records with them replaced by the references are added
-    as WITH_REFERENCE, so a mistake is blamed on the function at fault.
+    sympy answer, or ``{RECORDS: [...]}`` for a value or a function answer (``kind``, one of
+    :data:`READERS`).  ``total``: the seconds for all calls (default :func:`calls_budget`) or for
+    reading a value (default :data:`ANSWER_TIME_LIMIT`).  ``depends`` (name -> [module,
+    attribute]): the other answers a function answer calls; its records with them replaced by the
+    references are added as WITH_REFERENCE, so a mistake is blamed on the function at fault.
     """
     if value is Ellipsis:
         return {NOT_ATTEMPTED: True}
-    if kind == FUNCTION:
-        try:
-            is_callable = callable(value)
-        except BaseException:  # noqa: BLE001
-            is_callable = False
-        if not is_callable:
-            try:
-                name = type(value).__name__
-            except BaseException:  # noqa: BLE001
-                name = "object"
-            return {INVALID: f"a {str(name)[:40]} cannot be called"}
-        calls: list = []
-        reading = {RECORDS: run_probes(value, probe_args, seconds, total, calls)}
-        if calls:
-            reading[ORIENTLAB_CALLS] = calls
-        if depends:
-            budget = calls_budget(len(probe_args)) if total is None else total
-            fixed = _records_with_references(value, list(probe_args), seconds, budget, depends)
-            if fixed is not None:
-                reading[WITH_REFERENCE] = fixed
-        return reading
-    total = ANSWER_TIME_LIMIT if total is None else total
-    got, end = run_isolated(lambda: _read_guarded(value, kind), total)
-    if got and type(got[0]) is dict:
-        return got[0]
-    if end == "timeout":
-        return {INVALID: f"reading the answer took longer than {total:g} s"}
-    return {INVALID: "reading the answer ended the process"}
+    return READERS[kind](value, probe_args, seconds, total, depends)

@@ -196,7 +196,7 @@ def extraction_spec(exercises: list[Exercise], call_seconds: float,
     for ex in exercises:
         item = {"id": ex.id, "variable": ex.variable, "kind": ex.kind, "seconds": call_seconds,
                 "total": _probes.ANSWER_TIME_LIMIT, "pristine": prints}
-        if ex.kind == "function":
+        if ex.answer_kind.called:
             item["probes"] = [[_probe_json(a) for a in p.args] for p in ex.all_probes(secret)]
             item["total"] = _probes.calls_budget(len(item["probes"]))     # check()'s rule
             item["depends"] = dependencies(ex)
@@ -928,8 +928,8 @@ def run_notebook(nb, folder: Path, exercises: list[Exercise], *, cell_timeout: f
 
 def unfinished_reading(item: dict) -> dict:
     """The reading of the answer ``item`` asked for when reading it back did not finish: every
-    call timed out (a function), or it could not be read (a value)."""
-    if item["kind"] != _vocabulary.FUNCTION:
+    call on its probes timed out (a function), or it could not be read (a value)."""
+    if "probes" not in item:
         return {_vocabulary.INVALID: "reading the answer back did not finish"}
     return {_vocabulary.RECORDS: [{_vocabulary.TIMEOUT: "reading the answer back did not finish"}]
             * len(item["probes"])}

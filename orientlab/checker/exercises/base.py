@@ -110,7 +110,7 @@ class Exercise:
     notebook: str
     variable: str
     points: float
-    kind: str                    # "sympy", "function" or "value" (a numeric answer)
+    kind: str                    # "sympy", "function" or "value" (a numeric answer): answer_kind
     expects: str                 # what the answer must be, in words
     reference: Callable          # sympy: () -> Matrix; function: (*args) -> output
     output: str = "matrix"       # see checker.kinds.OUTPUTS
@@ -128,14 +128,21 @@ class Exercise:
     #: flags a submission that binds them, a release may not display what they return
     reference_calls: tuple = ()
 
+    @property
+    def answer_kind(self):
+        """The object of this exercise's kind (:mod:`orientlab.checker.answers`): how its answer
+        is read, judged and named."""
+        from ..answers import ANSWER_KINDS  # the kinds' judges import the registry: not at load
+
+        return ANSWER_KINDS[self.kind]
+
     def summary(self) -> dict:
         """The public description: id, notebook, variable, points, kind (sympy, function or
         value), what it returns (sympy, matrix, vector, quaternion, rpy, axis-angle) and what it
         expects, in words."""
         return {"id": self.id, "notebook": self.notebook, "variable": self.variable,
                 "points": self.points, "kind": self.kind,
-                "returns": "sympy" if self.kind == "sympy" else self.output,
-                "expects": self.expects}
+                "returns": self.answer_kind.returns(self), "expects": self.expects}
 
     def all_probes(self, secret: bytes | None = None) -> list[Probe]:
         """The public probes, plus, when grading, hidden ones drawn from ``secret``: fresh inputs
