@@ -137,15 +137,40 @@ def test_the_vocabulary_imports_nothing_so_it_runs_in_a_grading_kernel():
     assert set(vocabulary.READER_TEXT) <= set(vocabulary.CALL_OUTCOMES)
 
 
+def test_the_kernels_reading_code_runs_on_its_own_and_writes_readings_the_record_reads(capsys):
+    """The sources a grading kernel executes (no orientlab.checker there) define the reader, and
+    what their extraction prints is a Reading's JSON form."""
+    from orientlab.grading import kernel
+
+    ns = {"__name__": "_orientlab_extract"}
+    for source in kernel.kernel_sources():
+        exec(source, ns)  # noqa: S102 - the grader's own sources, as the kernel runs them
+    [item] = kernel.extraction_spec([REGISTRY["summary.inverse"]], 2.0)
+    for user_ns in ({}, {"inverse": lambda R: R.T}):
+        ns["extract"](user_ns, item, "@@")
+        printed = capsys.readouterr().out.strip().strip("@")
+        reading = Reading.from_dict(json.loads(printed))
+        assert reading.outcome == (MISSING if not user_ns else RECORDS)
+        if user_ns:
+            assert judge(REGISTRY["summary.inverse"], reading).status == "correct"
+
+
+def test_the_tolerances_import_nothing_so_they_run_in_a_grading_kernel():
+    from orientlab.checker import tolerances
+
+    tree = ast.parse(inspect.getsource(tolerances))
+    assert not [n for n in ast.walk(tree) if isinstance(n, (ast.Import, ast.ImportFrom))]
+
+
 def test_the_kernel_gets_the_reading_code_line_for_line_and_under_pyzmqs_copy_threshold():
     """What the kernel executes is each module's source without docstrings and comments, every
     line where the file has it (a line number in a message reads as in check()); every
     extraction cell, hidden inputs included, stays under 64 KiB (pyzmq sends a larger message
     with a thread, which a kernel at its process limit cannot start)."""
-    from orientlab.checker import coerce, probes
+    from orientlab.checker import coerce, probes, tolerances
     from orientlab.grading import kernel, pristine
 
-    modules = (vocabulary, coerce, probes, pristine)
+    modules = (vocabulary, tolerances, coerce, probes, pristine)
     for module, sent in zip(modules, kernel.kernel_sources(), strict=False):
         lines, kept = inspect.getsource(module).split("\n"), sent.split("\n")
         assert len(kept) == len(lines)

@@ -18,6 +18,9 @@ import numbers
 
 import numpy as np
 
+if __package__:  # inside orientlab; in a grading kernel the tolerances source is loaded first
+    from .tolerances import IMAG_TOL
+
 
 class AnswerError(ValueError):
     """The answer cannot be read as the expected kind; the message says why."""
@@ -25,9 +28,6 @@ class AnswerError(ValueError):
 
 _MAX_ITEMS = 10_000
 _MAX_NODES = 20_000
-#: Complex results whose imaginary part is this small (relative) are read as real numbers
-#: (Rodrigues by an eigendecomposition returns complex arrays with zero imaginary part).
-_IMAG_TOL = 1e-9
 #: Largest number of decimal digits a number built from an answer's tree may have.
 _MAX_DIGITS = 200
 
@@ -62,7 +62,7 @@ def _plain_number(x) -> float | None:
         return float(x)
     if t in _COMPLEX:
         z = complex(x)
-        if abs(z.imag) <= _IMAG_TOL * max(1.0, abs(z.real)):
+        if abs(z.imag) <= IMAG_TOL * max(1.0, abs(z.real)):
             return z.real
         raise AnswerError(f"a complex number with imaginary part {z.imag:.2g}: a rotation is real")
     return None
@@ -93,7 +93,7 @@ def to_nested(obj, depth: int = 0, budget=None):
             budget[0] -= base.size
             z = np.array(base, dtype=np.complex128, copy=True)
             imag = float(np.abs(z.imag).max()) if z.size else 0.0
-            if imag > _IMAG_TOL * max(1.0, float(np.abs(z.real).max()) if z.size else 1.0):
+            if imag > IMAG_TOL * max(1.0, float(np.abs(z.real).max()) if z.size else 1.0):
                 raise AnswerError(f"complex values with imaginary parts up to {imag:.2g}: a rotation "
                                   "is real")
             return z.real.tolist()

@@ -24,11 +24,12 @@ import numpy as np
 
 from . import stale
 from .exercises import REGISTRY, Exercise
-from .kinds import LOW_PRECISION, decade, output_of, plain
+from .kinds import decade, output_of, plain
 from .probes import CallTimeout, read_answer, time_limit
 from .reading import CallRecord, Reading, RecordError, call_records, reading_of
 from .result import Result, result
 from .symbolic_judge import judge_tree
+from .tolerances import LOW_PRECISION, SAME_NUMBERS
 from .vocabulary import (
     DIED,
     INVALID,
@@ -116,7 +117,7 @@ def _covered(ex, diag, outputs, probes, refs, wrong) -> set | None:
     variants = [v.reshape(r.shape) for v, r in zip(variants, refs, strict=True)]
     if all(out.same(v, r, p.tol) for v, r, p in zip(variants, refs, probes, strict=True)):
         return None           # the variant is right on every input: it says nothing
-    if all(out.same(o, v, p.tol) or np.allclose(o, v, atol=1e-9, equal_nan=True)
+    if all(out.same(o, v, p.tol) or np.allclose(o, v, atol=SAME_NUMBERS, equal_nan=True)
            for o, v, p in zip(outputs, variants, probes, strict=True)):
         return bad
     return None
@@ -184,7 +185,7 @@ def _raw_diagnosis(ex, records, probes):
             got = [np.array(r.value, dtype=float) for r in records]
         except (ValueError, TypeError):
             return None
-        if all(g.shape == v.shape and np.allclose(g, v, atol=1e-9)
+        if all(g.shape == v.shape and np.allclose(g, v, atol=SAME_NUMBERS)
                for g, v in zip(got, variants, strict=True)):
             return diag
     return None

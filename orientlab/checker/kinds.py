@@ -24,7 +24,8 @@ axis-angle (axis, angle)   unit axis; the matrices (v, phi) ~ (-v, -phi) 1e-8 ra
 
 Typed values (``"value"``) use 1e-6: eight digits typed by hand are right.  Function results at
 inputs near a singularity of the map (probes tagged "near singular") use :data:`CONDITIONED`,
-1e-6: the most a correct double-precision method may lose there, with a margin.  A 3-vector may come
+1e-6: the most a correct double-precision method may lose there, with a margin.  Every tolerance
+is named once, in :mod:`orientlab.checker.tolerances`.  A 3-vector may come
 as shape (3,), (3, 1) or (1, 3); an angle as a float or a one-element array; complex arrays with
 a zero imaginary part are read as real.
 """
@@ -39,21 +40,10 @@ from orientlab.axis_angle import matrix_from_axis_angle
 from orientlab.euler import matrix_from_rpy
 
 from .coerce import AnswerError, to_float_array
+from .tolerances import COMPUTED, CONDITIONED, LOW_PRECISION, ORTHONORMAL, TYPED, UNIT
 
-#: Tolerance of computed results (function answers).
-COMPUTED = 1e-8
-#: Tolerance of values a student types by hand.
-TYPED = 1e-6
-#: Tolerance of computed results at inputs near a singularity of the map the answer computes
-#: (pitch near +-90 degrees for roll-pitch-yaw, an angle near 0 or pi for the axis-angle of a
-#: matrix): a correct double-precision method loses up to about sqrt(eps) = 1.5e-8 there (the
-#: textbook arcsin / arccos formulas; SciPy's as_euler, which snaps to the lock within 1e-7,
-#: loses 2e-7). Probes tagged "near singular" (exercises.base.NEAR_SINGULAR) are judged with it.
-CONDITIONED = 1e-6
-#: Results looser than their tolerance but within this are "right to low precision" (float32 or
-#: rounding); off only on hidden grading inputs and within this, an answer keeps its points and is
-#: flagged for review.
-LOW_PRECISION = 1e-4
+__all__ = ["COMPUTED", "CONDITIONED", "LOW_PRECISION", "OUTPUTS", "TYPED", "Output", "decade",
+           "output_of", "plain"]
 
 
 def decade(x: float) -> str:
@@ -115,7 +105,7 @@ class MatrixOutput(Output):
         tol = self.tol if tol is None else tol
         if not np.isfinite(a).all():
             return False
-        if _rotation_defect(b) <= 1e-6 and _rotation_defect(a) <= 2 * tol:
+        if _rotation_defect(b) <= ORTHONORMAL and _rotation_defect(a) <= 2 * tol:
             U, _, Vt = np.linalg.svd(a)
             return _geodesic(U @ Vt, b) <= tol
         return super().same(a, b, tol)
@@ -155,7 +145,7 @@ class AxisAngleOutput(Output):
 
     def same(self, a, b, tol=None):
         tol = self.tol if tol is None else tol
-        if not np.isfinite(a).all() or abs(float(np.linalg.norm(a[:3])) - 1.0) > 1e-6 \
+        if not np.isfinite(a).all() or abs(float(np.linalg.norm(a[:3])) - 1.0) > UNIT \
                 or abs(a[3]) > 1e6:
             return False
         A = matrix_from_axis_angle(a[:3], a[3])

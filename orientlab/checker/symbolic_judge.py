@@ -23,13 +23,12 @@ from .coerce import AnswerError, from_tree, to_tree
 from .exercises.base import Diagnosis, public_rng, secret_rng
 from .probes import run_isolated
 from .result import result
+from .tolerances import IMAG_TOL, SAMPLE_TOL
 
 #: Points every sympy answer is evaluated at (and as many hidden ones when grading).
 SAMPLE_POINTS = 64
 #: Seconds a proof may take before the numeric agreement alone decides.
 PROOF_SECONDS = 1.5
-#: Numeric agreement required at every sample point (relative to the entry's size).
-SAMPLE_TOL = 1e-9
 
 
 
@@ -131,7 +130,7 @@ def _tree_values(node, env):
 def _evaluate_tree(tree, names, points):
     """Numeric values of a 3x3 matrix tree at points, shape (n, 3, 3), evaluated from the tree
     itself, all points at once (no sympy: an answer of 18,000 nodes in milliseconds); None where
-    it cannot be evaluated or is not real there (relative 1e-9)."""
+    it cannot be evaluated or is not real there (relative IMAG_TOL)."""
     if type(tree) is not list or tree[:3] != ["Matrix", 3, 3] or len(tree) != 12:
         return None
     points = np.asarray(points, float)
@@ -145,7 +144,8 @@ def _evaluate_tree(tree, names, points):
         v = np.stack(entries, axis=1).reshape(n, 3, 3)
         if not np.isfinite(v).all():
             return None
-        if (np.abs(v.imag) > 1e-9 * np.maximum(1.0, np.abs(v.real).max(axis=(1, 2)))[:, None, None]).any():
+        scale = np.maximum(1.0, np.abs(v.real).max(axis=(1, 2)))[:, None, None]
+        if (np.abs(v.imag) > IMAG_TOL * scale).any():
             return None
     return v.real.copy()
 
@@ -283,7 +283,7 @@ def judge_tree(ex, tree, attempt=0, from_list=False, secret=None):
     entries = ", ".join(f"({r + 1}, {c + 1})" for r, c in zip(*np.nonzero(bad), strict=True))
     msg = f"Not yet: the entries {entries} are wrong." if bad.sum() > 1 else \
         f"Not yet: entry {entries} is wrong."
-    if np.abs(gram).max() > 1e-9:
+    if np.abs(gram).max() > SAMPLE_TOL:
         msg += " Your matrix is not orthonormal for every angle, so it is not a rotation."
     elif (det < 0).any():
         msg += " Its determinant is -1: it is a reflection, not a rotation."

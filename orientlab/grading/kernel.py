@@ -44,6 +44,7 @@ from traitlets import Dict, default
 from ..checker import coerce as _coerce
 from ..checker import probes as _probes
 from ..checker import stale
+from ..checker import tolerances as _tolerances
 from ..checker import vocabulary as _vocabulary
 from ..checker.core import dependencies
 from ..checker.exercises import REGISTRY, Exercise
@@ -94,7 +95,7 @@ class OutputBudgetExceeded(Exception):
 
 # Code run inside the kernel, loaded afresh by each extraction cell into a namespace of its own
 # (never bound in the student's globals, so nothing waiting for it can replace it): the vocabulary,
-# coerce, probes and pristine modules' own sources (self-contained), so a student who patched
+# tolerances, coerce, probes and pristine modules' own sources (self-contained), so a student who patched
 # orientlab in the kernel changes only their own data.  The reading is written in the vocabulary's
 # words (MISSING, TAMPERED: names its source defined in the same namespace) by an encoder of its
 # own, not by ``json`` (which the kernel may have changed), with the names of any watched object
@@ -177,7 +178,8 @@ def kernel_sources() -> list[str]:
     docstrings and comments (:func:`_lean`): an extraction cell must stay under pyzmq's zero-copy
     threshold (64 KiB), above which sending it needs a thread that a kernel at its process limit
     (a fork bomb) cannot start, and the grader receives a message whose signature does not match."""
-    return [_lean(inspect.getsource(m)) for m in (_vocabulary, _coerce, _probes, pristine)] + [_EXTRACT]
+    return [_lean(inspect.getsource(m)) for m in (_vocabulary, _tolerances, _coerce, _probes, pristine)] \
+        + [_EXTRACT]
 
 
 def _probe_json(a):

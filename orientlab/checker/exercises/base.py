@@ -54,7 +54,8 @@ import numpy as np
 from orientlab.quaternion import quat_normalize
 from orientlab.so3 import random_rotations
 
-from ..kinds import CONDITIONED, LOW_PRECISION, decade
+from ..kinds import decade
+from ..tolerances import CONDITIONED, LOW_PRECISION, ORTHONORMAL, UNIT
 
 #: How many hidden inputs the grader adds to each function exercise.
 HIDDEN_PROBES = 6
@@ -241,9 +242,19 @@ def nan_at(*tags):
     return test
 
 
+def orthonormal(M) -> bool:
+    """``M`` is finite and orthonormal (to :data:`~orientlab.checker.tolerances.ORTHONORMAL`)."""
+    return bool(np.isfinite(M).all()) and np.abs(M.T @ M - np.eye(3)).max() <= ORTHONORMAL
+
+
+def unit(v) -> bool:
+    """``v`` has norm 1 (to :data:`~orientlab.checker.tolerances.UNIT`)."""
+    return abs(np.linalg.norm(v) - 1) <= UNIT
+
+
 def not_orthonormal(outputs, probes, wrong):
     """Some (finite) output matrix is not orthonormal."""
-    return any(np.isfinite(o).all() and np.abs(o.T @ o - np.eye(3)).max() > 1e-6 for o in outputs)
+    return any(np.isfinite(o).all() and not orthonormal(o) for o in outputs)
 
 
 # --- the mistakes in plain words: labels several exercises share ------------------------------

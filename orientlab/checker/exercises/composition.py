@@ -6,6 +6,7 @@ import numpy as np
 
 from orientlab.so3 import is_rotation_matrix, project_to_so3, rot_x, rot_z
 
+from ..tolerances import ORTHONORMAL
 from .base import (
     ENTRYWISE_PRODUCT,
     NOT_ORTHONORMAL,
@@ -14,6 +15,7 @@ from .base import (
     Probe,
     draw_rotation,
     not_orthonormal,
+    orthonormal,
     public_rng,
     reversed_order,
     rotations,
@@ -70,14 +72,10 @@ def _draw_drifted(rng):
     return (draw_rotation(rng) + 1e-3 * rng.standard_normal((3, 3)),)
 
 
-def _orthonormal(o) -> bool:
-    return bool(np.isfinite(o).all()) and np.abs(o.T @ o - np.eye(3)).max() <= 1e-6
-
-
 def _reflection_output(outputs, probes, wrong):
     """Every result orthonormal, and det -1 for some input: U V^T without the det fix (a result
     that is not orthonormal elsewhere is another mistake, columns divided by their lengths say)."""
-    return all(_orthonormal(o) for o in outputs) and any(np.linalg.det(o) < 0 for o in outputs)
+    return all(orthonormal(o) for o in outputs) and any(np.linalg.det(o) < 0 for o in outputs)
 
 
 def _columns_normalised(M):
@@ -89,8 +87,8 @@ def _qr_reflection(outputs, probes, wrong):
     """Some result is a reflection and some orthonormal det +1 result is not the nearest rotation:
     QR or Gram-Schmidt (whose Q may have det -1), not the lecture's U V^T (which is the nearest
     rotation wherever its det is +1)."""
-    far = any(np.isfinite(o).all() and np.linalg.det(o) > 0 and np.abs(o.T @ o - np.eye(3)).max() <= 1e-6
-              and np.abs(o - project_to_so3(p.args[0])).max() > 1e-6
+    far = any(orthonormal(o) and np.linalg.det(o) > 0
+              and np.abs(o - project_to_so3(p.args[0])).max() > ORTHONORMAL
               for o, p in zip(outputs, probes, strict=True))
     return far and _reflection_output(outputs, probes, wrong)
 

@@ -9,6 +9,7 @@ import numpy as np
 from orientlab.euler import GimbalLockWarning, euler_from_matrix, matrix_from_rpy, rpy_from_matrix
 from orientlab.so3 import angle_between
 
+from ..tolerances import COMPUTED
 from .base import (
     AWAY,
     DECADES,
@@ -156,7 +157,7 @@ def _yaw_sign_at_lock(outputs, probes, wrong):
           if w and p.tags & {"exact lock", "near lock"}]
     return any("exact lock" in p.tags for _, p in at) and all(
         np.isfinite(o).all() and angle_between(matrix_from_rpy(-o[0], o[1], -o[2]),
-                                                  p.args[0]) <= (p.tol or 1e-8)
+                                                  p.args[0]) <= (p.tol or COMPUTED)
         for o, p in at)
 
 

@@ -6,7 +6,7 @@ import numpy as np
 
 from orientlab.so3 import is_rotation_matrix
 
-from .base import NOT_ORTHONORMAL, Diagnosis, Exercise, Probe, not_orthonormal
+from .base import NOT_ORTHONORMAL, Diagnosis, Exercise, Probe, not_orthonormal, orthonormal
 
 
 def _value_probe():
@@ -14,7 +14,7 @@ def _value_probe():
 
 
 def _is_reflection(M):
-    return np.abs(M.T @ M - np.eye(3)).max() <= 1e-6 and np.linalg.det(M) < 0
+    return orthonormal(M) and np.linalg.det(M) < 0
 
 
 def _det_plus(outputs, probes, wrong):

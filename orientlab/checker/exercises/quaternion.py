@@ -15,6 +15,7 @@ from orientlab.quaternion import (
     quat_to_xyzw,
 )
 
+from ..tolerances import UNIT
 from .axis_angle import axis_angle_probes, draw_axis_angle, small_angle_shortcut
 from .base import (
     AXIS_NOT_NORMALISED,
@@ -29,6 +30,7 @@ from .base import (
     reversed_order,
     scalar_last_output,
     tagged,
+    unit,
     unit_quats,
 )
 
@@ -92,11 +94,11 @@ def _raw_axis_quat(axis, angle):
 
 def _normalised_product(outputs, probes, wrong):
     """Right for unit inputs; for non-unit ones the result has norm 1 (the product was normalised)."""
-    return any(w and abs(np.linalg.norm(o) - 1) < 1e-6 for o, w in zip(outputs, wrong, strict=True))
+    return any(w and abs(np.linalg.norm(o) - 1) < UNIT for o, w in zip(outputs, wrong, strict=True))
 
 
 def _not_unit(outputs, probes, wrong):
-    return any(np.isfinite(o).all() and abs(np.linalg.norm(o) - 1) > 1e-6 for o in outputs)
+    return any(np.isfinite(o).all() and not unit(o) for o in outputs)
 
 
 EXERCISES = [
