@@ -23,3 +23,45 @@ def test_the_checkers_tolerances_are_named_in_one_module():
              if p.name != "tolerances.py" and (lines := _tolerance_literals(p))}
     assert found == {}, f"tolerances written out, not named (checker/tolerances.py): {found}"
     assert _tolerance_literals(CHECKER / "tolerances.py")
+
+
+def test_the_registry_answers_which_exercises_a_notebook_has():
+    from orientlab.checker.exercises import REGISTRY, notebooks, of_notebook
+    from orientlab.grading import grade, kernel
+
+    assert grade.notebooks() == notebooks() == sorted({ex.notebook for ex in REGISTRY.values()})
+    for nb in notebooks():
+        assert kernel.notebook_exercises(nb) == of_notebook(nb)
+        assert [ex.notebook for ex in of_notebook(nb)] == [nb] * len(of_notebook(nb))
+    assert sum(len(of_notebook(nb)) for nb in notebooks()) == len(REGISTRY)
+
+
+def test_each_exercise_has_its_check_cell_in_its_notebook_and_the_release_knows_it():
+    import nbformat
+
+    from orientlab.checker.exercises import REGISTRY
+    from orientlab.grading.release import ReleaseError, check_displayed_answers
+
+    root = CHECKER.parent.parent / "notebooks"
+    for ex in REGISTRY.values():
+        nb = nbformat.read(root / f"{ex.notebook}.ipynb", as_version=4)
+        assert ex.check_cell in [c.source.strip() for c in nb.cells if c.cell_type == "code"], ex.id
+    ex = REGISTRY["principal.rot_x"]
+    shown = nbformat.v4.new_notebook(cells=[nbformat.v4.new_code_cell(ex.check_cell),
+                                            nbformat.v4.new_code_cell(f"{ex.reference_calls[0]}()")])
+    try:
+        check_displayed_answers(shown, "test")
+    except ReleaseError as exc:
+        assert ex.reference_calls[0] in str(exc)
+    else:
+        raise AssertionError("a display of the answer after its check cell was not refused")
+
+
+def test_the_grader_flags_the_reference_calls_the_registry_names():
+    from orientlab.checker.exercises import REGISTRY
+    from orientlab.grading.tamper import _references
+
+    for ex in REGISTRY.values():
+        assert set(_references([ex])) == set(ex.reference_names)
+        assert all(call.endswith(name) for call, name in zip(ex.reference_calls, ex.reference_names,
+                                                               strict=True))

@@ -23,7 +23,7 @@ import warnings
 import numpy as np
 
 from . import stale
-from .exercises import REGISTRY, Exercise
+from .exercises import REGISTRY, Exercise, dependencies
 from .kinds import decade, output_of, plain
 from .probes import CallTimeout, read_answer, time_limit
 from .reading import CallRecord, Reading, RecordError, call_records, reading_of
@@ -227,14 +227,6 @@ def _error_result(ex, record: CallRecord, probe, attempt):
                       "unfinished dependency", attempt=attempt)
     return result(ex, "incorrect", f"{_subject(ex).capitalize()} raised {text} for {probe.label}.",
                   "exception", attempt=attempt)
-
-
-def dependencies(ex: Exercise) -> dict:
-    """The answers ``ex`` calls, as name -> [module, attribute] of their references (for
-    read_answer's ``depends``)."""
-    by_variable = {e.variable: e for e in REGISTRY.values()}
-    refs = {v: by_variable[v].reference for v in ex.depends_on if v in by_variable}
-    return {v: [f.__module__, f.__name__] for v, f in refs.items()}
 
 
 def _right_with_references(ex, out, records, probes, refs) -> bool:

@@ -21,7 +21,7 @@ from typing import NamedTuple
 import nbformat
 
 from ..checker.core import judge_payload
-from ..checker.exercises import REGISTRY
+from ..checker.exercises import notebooks as registered_notebooks
 from ..checker.result import result
 from . import cgroup, gradebook, kernel
 from .exports import export_all, printable
@@ -45,7 +45,7 @@ DEFAULT_OPTIONS = GradeOptions()
 
 def notebooks() -> list[str]:
     """The notebooks that have exercises, in order."""
-    return sorted({ex.notebook for ex in REGISTRY.values()})
+    return registered_notebooks()
 
 
 def _zero(ex, status: str, message: str) -> dict:

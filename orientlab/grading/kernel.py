@@ -47,7 +47,7 @@ from ..checker import stale
 from ..checker import tolerances as _tolerances
 from ..checker import vocabulary as _vocabulary
 from ..checker.core import dependencies
-from ..checker.exercises import REGISTRY, Exercise
+from ..checker.exercises import Exercise, of_notebook
 from . import pristine
 from .cgroup import KernelGroup, alive
 from .exports import printable
@@ -959,4 +959,4 @@ def _name_failed_cells(nb, payload: dict, exercises, cell_errors: dict, stopped:
 
 def notebook_exercises(notebook: str) -> list[Exercise]:
     """The registered exercises of one notebook (by its stem)."""
-    return [ex for ex in REGISTRY.values() if ex.notebook == notebook]
+    return of_notebook(notebook)

@@ -17,7 +17,7 @@ from pathlib import Path
 
 import nbformat
 
-from ..checker.exercises import REGISTRY
+from ..checker.exercises import REGISTRY, of_notebook
 from .exports import write_atomic
 
 BEGIN_SOLUTION = "### BEGIN SOLUTION"
@@ -127,7 +127,7 @@ def _displayed_answers(source: str, calls: set[str]) -> list[str]:
 def check_displayed_answers(nb, name: str) -> None:
     """Refuse a release whose cells display an exercise's answer after that exercise."""
     pending: set[str] = set()
-    by_check = {f'check("{ex.id}", {ex.variable})': ex for ex in REGISTRY.values()}
+    by_check = {ex.check_cell: ex for ex in REGISTRY.values()}
     for index, cell in enumerate(nb.cells):
         if cell.cell_type != "code":
             continue
@@ -188,7 +188,7 @@ def main(*, source: str = DEFAULT_SOURCE, out: str = DEFAULT_OUT) -> list[Path]:
             nb = nbformat.read(path, as_version=4)
         except Exception as exc:  # noqa: BLE001 - report any unreadable file by name
             raise ReleaseError(f"{path}: not a readable notebook ({exc})") from None
-        names = {e.variable for e in REGISTRY.values() if e.notebook == path.stem}
+        names = {e.variable for e in of_notebook(path.stem)}
         released.append((path.name, release_notebook(nb, names, path.name)))
     written = []
     for name, nb in released:

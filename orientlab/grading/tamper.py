@@ -226,8 +226,8 @@ def _references(exercises) -> dict[str, str]:
     """Function name -> exercise id, for orientlab's implementations of these exercises."""
     out = {}
     for ex in exercises:
-        for name in getattr(ex, "reference_calls", ()):
-            out.setdefault(name.split(".")[-1], ex.id)
+        for name in ex.reference_names:
+            out.setdefault(name, ex.id)
     return out
 
 

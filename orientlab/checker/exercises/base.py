@@ -137,6 +137,16 @@ class Exercise:
 
         return ANSWER_KINDS[self.kind]
 
+    @property
+    def check_cell(self) -> str:
+        """The source of this exercise's check cell: ``check("principal.rot_x", R_x)``."""
+        return f'check("{self.id}", {self.variable})'
+
+    @property
+    def reference_names(self) -> tuple:
+        """The function names of :attr:`reference_calls` (``rot_x`` for ``S.rot_x``)."""
+        return tuple(name.split(".")[-1] for name in self.reference_calls)
+
     def summary(self) -> dict:
         """The public description: id, notebook, variable, points, kind (sympy, function or
         value), what it returns (sympy, matrix, vector, quaternion, rpy, axis-angle) and what it
