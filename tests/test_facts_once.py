@@ -65,3 +65,14 @@ def test_the_grader_flags_the_reference_calls_the_registry_names():
         assert set(_references([ex])) == set(ex.reference_names)
         assert all(call.endswith(name) for call, name in zip(ex.reference_calls, ex.reference_names,
                                                                strict=True))
+
+
+def test_each_job_of_the_old_core_has_its_module_and_core_still_names_them_all():
+    from orientlab.checker import attempts, core, expect, grader, judging, student
+
+    assert core.check is student.check and core.quiet_check is student.quiet_check
+    assert core.exercises is student.exercises and core.reset_attempts is attempts.reset_attempts
+    assert core.judge is judging.judge and core.judge_records is judging.judge_records
+    assert core.judge_payload is grader.judge_payload and core.JUDGE_SECONDS == grader.JUDGE_SECONDS
+    assert expect.VARIABLE == "ORIENTLAB_EXPECT"
+    assert all(hasattr(core, name) for name in core.__all__)

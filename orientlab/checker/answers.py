@@ -19,7 +19,7 @@ by the kind's name; everything on the judging side asks the kind object.
 
 from __future__ import annotations
 
-from .core import delegated, judge_records
+from .judging import delegated, judge_records
 from .kinds import OUTPUTS, Output
 from .symbolic_judge import judge_tree
 from .tolerances import TYPED
