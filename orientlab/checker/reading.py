@@ -38,6 +38,13 @@ def _listed(words) -> str:
     return ", ".join(words)
 
 
+def _known(outcome, outcomes, of: str) -> None:
+    """Raise RecordError unless ``outcome`` is one of ``outcomes`` (the outcomes ``of`` what)."""
+    if outcome not in outcomes:
+        raise RecordError(f"unknown {of} outcome {outcome!r}: the outcome of a {of} is one of "
+                          f"{_listed(outcomes)}")
+
+
 @dataclass(frozen=True)
 class CallRecord:
     """What one call of a function answer gave: its ``outcome`` (a call outcome of
@@ -49,9 +56,7 @@ class CallRecord:
     text: str = ""
 
     def __post_init__(self):
-        if self.outcome not in CALL_OUTCOMES:
-            raise RecordError(f"unknown call outcome {self.outcome!r}: a call record's outcome is one "
-                              f"of {_listed(CALL_OUTCOMES)}")
+        _known(self.outcome, CALL_OUTCOMES, "call")
 
     @classmethod
     def from_dict(cls, data) -> CallRecord:
@@ -110,9 +115,7 @@ class Reading:
     tampered: tuple[str, ...] = ()
 
     def __post_init__(self):
-        if self.outcome not in READING_OUTCOMES:
-            raise RecordError(f"unknown reading outcome {self.outcome!r}: a reading's outcome is one "
-                              f"of {_listed(READING_OUTCOMES)}")
+        _known(self.outcome, READING_OUTCOMES, "reading")
 
     @classmethod
     def from_dict(cls, data) -> Reading:
