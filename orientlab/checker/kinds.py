@@ -1,6 +1,7 @@
 """What an answer may be, and when two answers are the same: one place for shapes and tolerances.
 
-An exercise's answer is one of three kinds (``Exercise.kind``):
+An exercise's answer is one of three kinds (``Exercise.kind``; the objects that read, judge and
+name each are :mod:`orientlab.checker.answers`):
 
 * ``"sympy"``: a 3x3 symbolic matrix, judged by :mod:`orientlab.checker.symbolic_judge`;
 * ``"value"``: numbers typed or computed in a cell (e.g. a reflection matrix);
@@ -23,14 +24,15 @@ axis-angle (axis, angle)   unit axis; the matrices (v, phi) ~ (-v, -phi) 1e-8 ra
 
 Typed values (``"value"``) use 1e-6: eight digits typed by hand are right.  Function results at
 inputs near a singularity of the map (probes tagged "near singular") use :data:`CONDITIONED`,
-1e-6: the most a correct double-precision method may lose there, with a margin.  A 3-vector may come
+1e-6: the most a correct double-precision method may lose there, with a margin.  Every tolerance
+is named once, in :mod:`orientlab.checker.tolerances`.  A 3-vector may come
 as shape (3,), (3, 1) or (1, 3); an angle as a float or a one-element array; complex arrays with
 a zero imaginary part are read as real.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -38,21 +40,10 @@ from orientlab.axis_angle import matrix_from_axis_angle
 from orientlab.euler import matrix_from_rpy
 
 from .coerce import AnswerError, to_float_array
+from .tolerances import COMPUTED, CONDITIONED, LOW_PRECISION, ORTHONORMAL, TYPED, UNIT
 
-#: Tolerance of computed results (function answers).
-COMPUTED = 1e-8
-#: Tolerance of values a student types by hand.
-TYPED = 1e-6
-#: Tolerance of computed results at inputs near a singularity of the map the answer computes
-#: (pitch near +-90 degrees for roll-pitch-yaw, an angle near 0 or pi for the axis-angle of a
-#: matrix): a correct double-precision method loses up to about sqrt(eps) = 1.5e-8 there (the
-#: textbook arcsin / arccos formulas; SciPy's as_euler, which snaps to the lock within 1e-7,
-#: loses 2e-7). Probes tagged "near singular" (exercises.base.NEAR_SINGULAR) are judged with it.
-CONDITIONED = 1e-6
-#: Results looser than their tolerance but within this are "right to low precision" (float32 or
-#: rounding); off only on hidden grading inputs and within this, an answer keeps its points and is
-#: flagged for review.
-LOW_PRECISION = 1e-4
+__all__ = ["COMPUTED", "CONDITIONED", "LOW_PRECISION", "OUTPUTS", "TYPED", "Output", "decade",
+           "output_of", "plain"]
 
 
 def decade(x: float) -> str:
@@ -63,12 +54,14 @@ def decade(x: float) -> str:
 
 @dataclass(frozen=True)
 class Output:
-    """One kind of numeric result: its name, shape, description and tolerance."""
+    """One kind of numeric result: its name, shape, description, tolerance, and the noun a
+    message calls it by ("your quaternion")."""
 
     name: str
     shape: tuple
     what: str
     tol: float = COMPUTED
+    noun: str = "result"
 
     def read(self, nested) -> np.ndarray:
         """A float array of ``shape`` from plain data; AnswerError says what was expected."""
@@ -82,7 +75,7 @@ class Output:
         return float(np.abs(a - b).max()) <= tol * max(1.0, float(np.abs(b).max()))
 
     def with_tol(self, tol: float) -> Output:
-        return type(self)(self.name, self.shape, self.what, tol)
+        return replace(self, tol=tol)
 
 
 def _rotation_defect(m: np.ndarray) -> float:
@@ -112,7 +105,7 @@ class MatrixOutput(Output):
         tol = self.tol if tol is None else tol
         if not np.isfinite(a).all():
             return False
-        if _rotation_defect(b) <= 1e-6 and _rotation_defect(a) <= 2 * tol:
+        if _rotation_defect(b) <= ORTHONORMAL and _rotation_defect(a) <= 2 * tol:
             U, _, Vt = np.linalg.svd(a)
             return _geodesic(U @ Vt, b) <= tol
         return super().same(a, b, tol)
@@ -152,7 +145,7 @@ class AxisAngleOutput(Output):
 
     def same(self, a, b, tol=None):
         tol = self.tol if tol is None else tol
-        if not np.isfinite(a).all() or abs(float(np.linalg.norm(a[:3])) - 1.0) > 1e-6 \
+        if not np.isfinite(a).all() or abs(float(np.linalg.norm(a[:3])) - 1.0) > UNIT \
                 or abs(a[3]) > 1e6:
             return False
         A = matrix_from_axis_angle(a[:3], a[3])
@@ -168,19 +161,21 @@ def _flat(nested) -> list:
 
 
 OUTPUTS = {
-    "matrix": MatrixOutput("matrix", (3, 3), "a 3x3 matrix"),
-    "vector": Output("vector", (3,), "a 3-vector"),
-    "quaternion": QuaternionOutput("quaternion", (4,), "a quaternion [q0, q1, q2, q3]"),
-    "quaternion-exact": Output("quaternion-exact", (4,), "a quaternion [q0, q1, q2, q3]"),
-    "rpy": RpyOutput("rpy", (3,), "three angles (roll, pitch, yaw)"),
-    "axis-angle": AxisAngleOutput("axis-angle", (4,), "a pair (axis, angle)"),
+    "matrix": MatrixOutput("matrix", (3, 3), "a 3x3 matrix", noun="matrix"),
+    "vector": Output("vector", (3,), "a 3-vector", noun="vector"),
+    "quaternion": QuaternionOutput("quaternion", (4,), "a quaternion [q0, q1, q2, q3]",
+                                   noun="quaternion"),
+    "quaternion-exact": Output("quaternion-exact", (4,), "a quaternion [q0, q1, q2, q3]",
+                               noun="quaternion"),
+    "rpy": RpyOutput("rpy", (3,), "three angles (roll, pitch, yaw)", noun="roll-pitch-yaw triple"),
+    "axis-angle": AxisAngleOutput("axis-angle", (4,), "a pair (axis, angle)", noun="axis-angle pair"),
 }
 
 
 def output_of(ex) -> Output:
-    """The output kind of an exercise, with the typed-value tolerance for ``"value"`` answers."""
-    out = OUTPUTS[ex.output]
-    return out.with_tol(TYPED) if ex.kind == "value" else out
+    """The output kind of an exercise, with the tolerance its kind of answer is judged to (the
+    typed-value tolerance for ``"value"`` answers)."""
+    return ex.answer_kind.output(ex)
 
 
 def plain(value) -> np.ndarray:

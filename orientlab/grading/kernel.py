@@ -12,8 +12,10 @@ else: no pickle, no eval, no sympify of the kernel's strings.
 
 from __future__ import annotations
 
+import ast
 import asyncio
 import inspect
+import io
 import json
 import logging
 import os
@@ -23,6 +25,7 @@ import subprocess
 import sys
 import tempfile
 import time
+import tokenize
 from dataclasses import dataclass, field
 from pathlib import Path
 from queue import Empty
@@ -40,8 +43,10 @@ from traitlets import Dict, default
 from ..checker import coerce as _coerce
 from ..checker import probes as _probes
 from ..checker import stale
+from ..checker import tolerances as _tolerances
+from ..checker import vocabulary as _vocabulary
 from ..checker.core import dependencies
-from ..checker.exercises import REGISTRY, Exercise
+from ..checker.exercises import Exercise, of_notebook
 from . import logs, pristine
 from .cgroup import KernelGroup
 from .exports import printable
@@ -97,11 +102,12 @@ class OutputBudgetExceeded(Exception):
     """A kernel sent more than :data:`OUTPUT_BUDGET` bytes of messages."""
 
 # Code run inside the kernel, loaded afresh by each extraction cell into a namespace of its own
-# (never bound in the student's globals, so nothing waiting for it can replace it): the coerce,
-# probes and pristine modules' own sources (self-contained), so a student who patched orientlab
-# in the kernel changes only their own data.  The result is written by an encoder of its own, not
-# by ``json`` (which the kernel may have changed), with the names of any watched object that
-# differs from the grader's (``tampered``: flagged for review).
+# (never bound in the student's globals, so nothing waiting for it can replace it): the vocabulary,
+# tolerances, coerce, probes and pristine modules' own sources (self-contained), so a student who patched
+# orientlab in the kernel changes only their own data.  The reading is written in the vocabulary's
+# words (MISSING, TAMPERED: names its source defined in the same namespace) by an encoder of its
+# own, not by ``json`` (which the kernel may have changed), with the names of any watched object
+# that differs from the grader's (TAMPERED: flagged for review).
 _EXTRACT = r'''
 def _text(s):
     out = []
@@ -144,20 +150,44 @@ def _encode(obj, depth=0):
 def extract(user_ns, item, nonce):
     import builtins
     if item["variable"] not in user_ns:
-        data = {"missing": True}
+        reading = {MISSING: True}
     else:
-        data = read_answer(user_ns[item["variable"]], item["kind"], item.get("probes", []),
-                           item["seconds"], item["total"], item.get("depends"))
+        reading = read_answer(user_ns[item["variable"]], item["kind"], item.get("probes", []),
+                              item["seconds"], item["total"], item.get("depends"))
     tampered = changed(item.get("pristine", {}))
     if tampered:
-        data["tampered"] = tampered
-    builtins.print(nonce + _encode(data) + nonce)
+        reading[TAMPERED] = tampered
+    builtins.print(nonce + _encode(reading) + nonce)
 '''
 
 
+def _lean(source: str) -> str:
+    """``source`` without its comments and the text of its docstrings, line for line (a line number
+    in the kernel is the file's, so a message quoting one reads as in ``check()``)."""
+    lines = source.split("\n")
+    for node in ast.walk(ast.parse(source)):
+        body = getattr(node, "body", None)
+        first = body[0] if isinstance(body, list) and body else None
+        if isinstance(node, (ast.Module, ast.ClassDef, ast.FunctionDef, ast.AsyncFunctionDef)) \
+                and isinstance(first, ast.Expr) and isinstance(first.value, ast.Constant) \
+                and isinstance(first.value.value, str):
+            start, end = first.lineno - 1, first.end_lineno - 1
+            lines[start] = lines[start][:first.col_offset] + '""'
+            lines[start + 1:end + 1] = [""] * (end - start)
+    for token in tokenize.generate_tokens(io.StringIO(source).readline):
+        if token.type == tokenize.COMMENT:
+            row, col = token.start
+            lines[row - 1] = lines[row - 1][:col].rstrip()
+    return "\n".join(lines)
+
+
 def kernel_sources() -> list[str]:
-    """The sources executed (each on its own) in the kernel to read answers back."""
-    return [inspect.getsource(_coerce), inspect.getsource(_probes), inspect.getsource(pristine), _EXTRACT]
+    """The sources executed (each on its own) in the kernel to read answers back, without their
+    docstrings and comments (:func:`_lean`): an extraction cell must stay under pyzmq's zero-copy
+    threshold (64 KiB), above which sending it needs a thread that a kernel at its process limit
+    (a fork bomb) cannot start, and the grader receives a message whose signature does not match."""
+    return [_lean(inspect.getsource(m)) for m in (_vocabulary, _tolerances, _coerce, _probes, pristine)] \
+        + [_EXTRACT]
 
 
 def _probe_json(a):
@@ -176,7 +206,7 @@ def extraction_spec(exercises: list[Exercise], call_seconds: float,
     for ex in exercises:
         item = {"id": ex.id, "variable": ex.variable, "kind": ex.kind, "seconds": call_seconds,
                 "total": _probes.ANSWER_TIME_LIMIT, "pristine": prints}
-        if ex.kind == "function":
+        if ex.answer_kind.called:
             item["probes"] = [[_probe_json(a) for a in p.args] for p in ex.all_probes(secret)]
             item["total"] = _probes.calls_budget(len(item["probes"]))     # check()'s rule
             item["depends"] = dependencies(ex)
@@ -751,6 +781,8 @@ def _execute_extra(client, nb, cell, seconds) -> bool:
 
 
 def _parse(outputs, nonce) -> dict | None:
+    """The reading (its JSON form) an extraction cell printed between two copies of ``nonce``,
+    or None; judging checks its form (:class:`orientlab.checker.reading.Reading`)."""
     text = "".join(o.get("text", "") for o in outputs if o.get("output_type") == "stream"
                    and o.get("name") == "stdout")
     parts = text.split(nonce)
@@ -819,10 +851,7 @@ def run_notebook(nb, folder: Path, exercises: list[Exercise], *, cell_timeout: f
                 log.info("run %d stopped: %s", run, printable(s.reason, 300))
             if s.failed_item is not None:
                 item = next(p for p in pending if p["id"] == s.failed_item)
-                payload[s.failed_item] = ({"records": [{"error": "timeout: reading the answer back "
-                                                        "did not finish"}] * len(item["probes"])}
-                                          if item["kind"] == "function" else
-                                          {"invalid": "reading the answer back did not finish"})
+                payload[s.failed_item] = unfinished_reading(item)
             elif s.failed_cell is not None:
                 # keep the answers given before the failure: run only the cells before it; if the
                 # same cell fails again (the kernel died after it), leave that cell out as well
@@ -844,23 +873,35 @@ def run_notebook(nb, folder: Path, exercises: list[Exercise], *, cell_timeout: f
     return report
 
 
+def unfinished_reading(item: dict) -> dict:
+    """The reading of the answer ``item`` asked for when reading it back did not finish: every
+    call on its probes timed out (a function), or it could not be read (a value)."""
+    if "probes" not in item:
+        return {_vocabulary.INVALID: "reading the answer back did not finish"}
+    return {_vocabulary.RECORDS: [{_vocabulary.TIMEOUT: "reading the answer back did not finish"}]
+            * len(item["probes"])}
+
+
 def _name_failed_cells(nb, payload: dict, exercises, cell_errors: dict, stopped: dict | None = None) -> None:
-    """For an answer left undefined, why (in its item): the cell that defines it and what it raised,
-    or the cell where the run stopped before reaching it (a timeout, a dead kernel)."""
+    """For an answer left undefined, why (in its reading): the cell that defines it and what it
+    raised, or the cell where the run stopped before reaching it (a timeout, a dead kernel)."""
     for ex in exercises:
-        item = payload.get(ex.id)
-        if type(item) is not dict or not item.get("missing"):
+        reading = payload.get(ex.id)
+        if type(reading) is not dict or not reading.get(_vocabulary.MISSING):
             continue
         defining = [i for i in range(len(nb.cells)) if nb.cells[i].cell_type == "code"
                     and stale.defines(nb.cells[i].source, ex.variable)]
         raised = [i for i in defining if i in cell_errors]
         before = [k for k in (stopped or {}) if defining and k <= defining[-1]]
         if raised:
-            item["cell_error"] = f"cell {raised[-1]} raised {cell_errors[raised[-1]]}"
+            why = f"cell {raised[-1]} raised {cell_errors[raised[-1]]}"
         elif before:
-            item["cell_error"] = f"the run stopped at cell {min(before)} ({stopped[min(before)]})"
+            why = f"the run stopped at cell {min(before)} ({stopped[min(before)]})"
+        else:
+            continue
+        reading[_vocabulary.CELL_ERROR] = why
 
 
 def notebook_exercises(notebook: str) -> list[Exercise]:
     """The registered exercises of one notebook (by its stem)."""
-    return [ex for ex in REGISTRY.values() if ex.notebook == notebook]
+    return of_notebook(notebook)

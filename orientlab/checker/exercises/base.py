@@ -54,7 +54,8 @@ import numpy as np
 from orientlab.quaternion import quat_normalize
 from orientlab.so3 import random_rotations
 
-from ..kinds import CONDITIONED, LOW_PRECISION, decade
+from ..kinds import decade
+from ..tolerances import CONDITIONED, LOW_PRECISION, ORTHONORMAL, UNIT
 
 #: How many hidden inputs the grader adds to each function exercise.
 HIDDEN_PROBES = 6
@@ -110,7 +111,7 @@ class Exercise:
     notebook: str
     variable: str
     points: float
-    kind: str                    # "sympy", "function" or "value" (a numeric answer)
+    kind: str                    # "sympy", "function" or "value" (a numeric answer): answer_kind
     expects: str                 # what the answer must be, in words
     reference: Callable          # sympy: () -> Matrix; function: (*args) -> output
     output: str = "matrix"       # see checker.kinds.OUTPUTS
@@ -128,14 +129,31 @@ class Exercise:
     #: flags a submission that binds them, a release may not display what they return
     reference_calls: tuple = ()
 
+    @property
+    def answer_kind(self):
+        """The object of this exercise's kind (:mod:`orientlab.checker.answers`): how its answer
+        is read, judged and named."""
+        from ..answers import ANSWER_KINDS  # the kinds' judges import the registry: not at load
+
+        return ANSWER_KINDS[self.kind]
+
+    @property
+    def check_cell(self) -> str:
+        """The source of this exercise's check cell: ``check("principal.rot_x", R_x)``."""
+        return f'check("{self.id}", {self.variable})'
+
+    @property
+    def reference_names(self) -> tuple:
+        """The function names of :attr:`reference_calls` (``rot_x`` for ``S.rot_x``)."""
+        return tuple(name.split(".")[-1] for name in self.reference_calls)
+
     def summary(self) -> dict:
         """The public description: id, notebook, variable, points, kind (sympy, function or
         value), what it returns (sympy, matrix, vector, quaternion, rpy, axis-angle) and what it
         expects, in words."""
         return {"id": self.id, "notebook": self.notebook, "variable": self.variable,
                 "points": self.points, "kind": self.kind,
-                "returns": "sympy" if self.kind == "sympy" else self.output,
-                "expects": self.expects}
+                "returns": self.answer_kind.returns(self), "expects": self.expects}
 
     def all_probes(self, secret: bytes | None = None) -> list[Probe]:
         """The public probes, plus, when grading, hidden ones drawn from ``secret``: fresh inputs
@@ -234,9 +252,19 @@ def nan_at(*tags):
     return test
 
 
+def orthonormal(M) -> bool:
+    """``M`` is finite and orthonormal (to :data:`~orientlab.checker.tolerances.ORTHONORMAL`)."""
+    return bool(np.isfinite(M).all()) and np.abs(M.T @ M - np.eye(3)).max() <= ORTHONORMAL
+
+
+def unit(v) -> bool:
+    """``v`` has norm 1 (to :data:`~orientlab.checker.tolerances.UNIT`)."""
+    return abs(np.linalg.norm(v) - 1) <= UNIT
+
+
 def not_orthonormal(outputs, probes, wrong):
     """Some (finite) output matrix is not orthonormal."""
-    return any(np.isfinite(o).all() and np.abs(o.T @ o - np.eye(3)).max() > 1e-6 for o in outputs)
+    return any(np.isfinite(o).all() and not orthonormal(o) for o in outputs)
 
 
 # --- the mistakes in plain words: labels several exercises share ------------------------------
