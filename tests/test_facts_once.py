@@ -76,3 +76,13 @@ def test_each_job_of_the_old_core_has_its_module_and_core_still_names_them_all()
     assert core.judge_payload is grader.judge_payload and core.JUDGE_SECONDS == grader.JUDGE_SECONDS
     assert expect.VARIABLE == "ORIENTLAB_EXPECT"
     assert all(hasattr(core, name) for name in core.__all__)
+
+
+def test_the_checkers_orthonormality_threshold_is_the_numeric_cores():
+    """A matrix the checker calls orthonormal is one ``is_rotation_matrix`` accepts by default: the
+    checker's module is sent to the grading kernel as source and imports nothing, so the number is
+    written twice, and this holds them together."""
+    from orientlab._arrays import ROTATION_ATOL
+    from orientlab.checker.tolerances import ORTHONORMAL
+
+    assert ORTHONORMAL == ROTATION_ATOL

@@ -26,7 +26,7 @@ import tempfile
 from collections.abc import Callable
 from pathlib import Path
 
-from ..checker.exercises import REGISTRY
+from ..checker.exercises import REGISTRY, notebooks, of_notebook
 from ..checker.result import STATUS_ICONS
 from . import gradebook
 from .options import GradingError
@@ -119,7 +119,7 @@ def safe_filename(name: str) -> str:
 def graded_exercises(conn) -> list:
     """The exercises of the notebooks the gradebook holds (those graded), in workbook order."""
     graded = gradebook.graded_notebooks(conn)
-    return [ex for ex in REGISTRY.values() if ex.notebook in graded]
+    return [ex for nb in notebooks() if nb in graded for ex in of_notebook(nb)]
 
 
 def class_totals(conn) -> tuple[dict[str, float], float, list[str]]:

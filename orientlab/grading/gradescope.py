@@ -31,7 +31,8 @@ from pathlib import Path
 
 from . import grade
 from .exports import printable, write_atomic
-from .kernel import kill_user, read_regular
+from .files import read_regular
+from .kernel import kill_user
 from .names import find, shown
 from .options import DEFAULTS
 from .sandbox import NOBODY, sandbox_problem

@@ -753,7 +753,7 @@ def _run_session(client, nb, cells, pending, out, launch, cell_timeout, deadline
                     return out
                 data = _parse(cell.outputs, nonce)
                 out.got[item["id"]] = data if data is not None else {
-                    "invalid": "the answer could not be read back from the kernel"}
+                    _vocabulary.INVALID: "the answer could not be read back from the kernel"}
     except DeadKernelError:
         out.reason = out.reason or "kernel died"
     except ParentGone as exc:

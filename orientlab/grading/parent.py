@@ -422,7 +422,8 @@ class Parent:
         """Start the parent's sandbox; with ``wait``, wait until it has imported :data:`PRELOAD`
         (else :meth:`wait_ready` does, later)."""
         from .cgroup import KernelGroup
-        from .kernel import SCRATCH_PREFIX, socket_folder
+        from .files import SCRATCH_PREFIX
+        from .kernel import socket_folder
         from .sandbox import parent_argv
 
         self.scratch = Path(tempfile.mkdtemp(prefix=f"{SCRATCH_PREFIX}{os.getpid()}-"))
@@ -550,7 +551,7 @@ class Parent:
     def stop(self) -> None:
         """Kill every process of the last kernel; remove its sockets and connection file (the
         parent is given up where that fails: a kernel may have changed the folder's mode)."""
-        from .kernel import remove_tree
+        from .files import remove_tree
 
         try:
             self.ask(op="stop")
@@ -581,7 +582,7 @@ class Parent:
 
     def close(self) -> None:
         """Kill the sandbox and everything in it; remove its folders."""
-        from .kernel import remove_tree
+        from .files import remove_tree
 
         self.kill()
         remove_tree(self.sockets)

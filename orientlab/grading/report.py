@@ -39,10 +39,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from string import Template
 
-from ..checker.exercises import REGISTRY
+from ..checker.exercises import REGISTRY, of_notebook
 from ..checker.exercises.base import UNNAMED, diagnoses_named
 from . import gradebook, lms
-from .exports import STATUS_ICONS, export, printable, write_atomic
+from .exports import STATUS_ICONS, export, graded_exercises, printable, write_atomic
 from .grade import notebooks
 from .options import DEFAULTS
 from .secret import DEFAULT_SECRET, SecretError, load_or_create
@@ -176,7 +176,7 @@ def _stopped(students, graded, answers, missing) -> dict[str, list[tuple[str, in
     """Per notebook: not submitted, stopped before each exercise (in order), attempted all."""
     out = {}
     for nb in (n for n in notebooks() if n in graded):
-        order = [ex.id for ex in REGISTRY.values() if ex.notebook == nb]
+        order = [ex.id for ex in of_notebook(nb)]
         c = Counter()
         for student in students:
             if (student, nb) in missing or not any(e in answers.get(student, {}) for e in order):
@@ -207,8 +207,7 @@ def count(conn) -> ClassCounts:
     """Everything the report shows, counted from the gradebook (no names are dropped here)."""
     students = gradebook.students(conn)
     graded = gradebook.graded_notebooks(conn)           # the assignment's notebooks only
-    exercises = {ex.id: ExerciseCounts(ex.id, float(ex.points)) for ex in REGISTRY.values()
-                 if ex.notebook in graded}
+    exercises = {ex.id: ExerciseCounts(ex.id, float(ex.points)) for ex in graded_exercises(conn)}
     habits: dict[str, dict[str, set]] = defaultdict(lambda: defaultdict(set))
     answers: dict[str, dict[str, Answer]] = defaultdict(dict)
     missing, flagged, seen = set(), {}, set()
