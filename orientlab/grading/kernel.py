@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import ast
 import asyncio
+import functools
 import inspect
 import io
 import json
@@ -181,13 +182,19 @@ def _lean(source: str) -> str:
     return "\n".join(lines)
 
 
-def kernel_sources() -> list[str]:
+@functools.cache
+def kernel_sources() -> tuple[str, ...]:
     """The sources executed (each on its own) in the kernel to read answers back, without their
     docstrings and comments (:func:`_lean`): an extraction cell must stay under pyzmq's zero-copy
     threshold (64 KiB), above which sending it needs a thread that a kernel at its process limit
-    (a fork bomb) cannot start, and the grader receives a message whose signature does not match."""
-    return [_lean(inspect.getsource(m)) for m in (_vocabulary, _tolerances, _coerce, _probes, pristine)] \
-        + [_EXTRACT]
+    (a fork bomb) cannot start, and the grader receives a message whose signature does not match.
+
+    Made once per grading process, before its first kernel starts (:func:`run_notebook`): parsed
+    again for every extraction cell, Python 3.11's ``ast.parse`` sometimes failed after a kernel
+    was stopped for flooding ("SystemError: AST constructor recursion depth mismatch"), and the
+    student's answers before the flood were lost with it."""
+    modules = (_vocabulary, _tolerances, _coerce, _probes, pristine)
+    return (*(_lean(inspect.getsource(m)) for m in modules), _EXTRACT)
 
 
 def _probe_json(a):
@@ -824,6 +831,7 @@ def run_notebook(nb, folder: Path, exercises: list[Exercise], *, cell_timeout: f
         if c.cell_type == "code":
             c.outputs, c.execution_count = [], None
     pending = extraction_spec(exercises, call_seconds, secret)
+    kernel_sources()                   # made here, outside any kernel session (see its docstring)
     payload: dict = {}
     cell_errors: dict[int, str] = {}
     failures: dict[int, int] = {}
