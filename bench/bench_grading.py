@@ -16,7 +16,9 @@ class of 200 students x 8 notebooks would take at that rate.
 import argparse
 import os
 import shutil
+import sqlite3
 import subprocess
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -41,12 +43,22 @@ def make_class(folder: Path, students: int, names: list[Path]) -> None:
 
 
 def orientlab_seconds(subs: Path, tmp: Path, jobs: int, sandbox: bool) -> float:
+    """Seconds to grade the class; says so on stderr if any notebook was not graded in full (a
+    fast run whose kernels time out or die is no figure)."""
     out = tmp / f"out{jobs}{sandbox}"
     t = time.perf_counter()
     grade.main(submissions=str(subs), db=str(out / "gb.sqlite"), csv=str(out / "g.csv"),
                feedback=str(out / "fb"), jobs=jobs, progress_stream=open(os.devnull, "w"),
                secret=str(tmp / "course.secret"), sandbox=sandbox)
-    return time.perf_counter() - t
+    seconds = time.perf_counter() - t
+    with sqlite3.connect(out / "gb.sqlite") as conn:
+        short = conn.execute("SELECT count(*) FROM submissions WHERE status != 'graded'").fetchone()[0]
+        lost = conn.execute("SELECT count(*) FROM results WHERE status != 'correct'").fetchone()[0]
+    if short or lost:
+        print(f"WARNING: --jobs {jobs}: {short} notebook(s) not graded in full, {lost} answer(s) not "
+              "correct: the class hands in the solutions, so this time is not a grading figure",
+              file=sys.stderr, flush=True)
+    return seconds
 
 
 def nbgrader_seconds(python: str, tmp: Path, students: int, names: list[Path], jobs: int) -> float:
