@@ -61,3 +61,21 @@ def test_with_v_a_failing_kernels_standard_error_is_said_and_without_it_nothing_
     assert set(quiet) < set(loud) and not any("stopped" in line for line in quiet), quiet
     assert [r["principal.rot_x"] for r in quiet_rows] == [r["principal.rot_x"] for r in loud_rows] == ["1"]
     assert quiet_rows[0]["notes"] == loud_rows[0]["notes"] and "kernel died" in quiet_rows[0]["notes"]
+
+
+@pytest.mark.kernel
+def test_with_v_the_standard_error_of_a_kernel_started_on_its_own_is_said_too(tmp_path, capsys):
+    """Without a sandbox (and so without a parent) the kernel is started on its own: with ``-v``
+    the end of what it wrote to its standard error is said when its run stopped; without, not."""
+    subs = tmp_path / "subs"
+    put(subs, "ann", NB, insert_after_check(source(NB), "R_x",
+                                            f"import os, time\nos.write(2, b'{SAID}\\n')\n"
+                                            "time.sleep(1)\nos._exit(3)"))
+    load_or_create(str(tmp_path / "course.secret"))
+    quiet, _ = _grade(tmp_path, subs, "quiet", ["--no-sandbox"], capsys)
+    loud, loud_rows = _grade(tmp_path, subs, "loud", ["--no-sandbox", "-v"], capsys)
+    said = [line for line in loud if SAID in line]
+    assert said and all(line.startswith(f"orientlab grade: ann, {NB}: the kernel stopped (kernel died in "
+                                        "cell") and "its standard error:" in line for line in said), loud
+    assert not any(SAID in line for line in quiet), quiet
+    assert [r["principal.rot_x"] for r in loud_rows] == ["1"]

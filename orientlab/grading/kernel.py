@@ -711,13 +711,21 @@ def _session(nb, cells: list[int], pending: list[dict], workdir: Path, *, cell_t
         launch.update(env={**_kernel_env(unprivileged=True), **home}, preexec_fn=enter)
     else:
         launch.update(env=_kernel_env(), preexec_fn=_limits(memory_mb))
+    kept = None
+    if logs.keeps_stderr():             # -v: what the kernel says on its standard error, to log
+        kept = open(workdir.parent / logs.OWN_KERNEL_STDERR, "wb")   # noqa: SIM115 - closed below
+        launch["stderr"] = kept
     try:
-        return _run_session(client, nb, cells, pending, out, launch, cell_timeout, deadline)
+        out = _run_session(client, nb, cells, pending, out, launch, cell_timeout, deadline)
+        return out
     finally:
         if group is not None:
             group.close()
         if run_as is not None:
             kill_user(run_as)
+        if kept is not None:
+            kept.close()
+            logs.own_kernel_ended(out, kept.name)
 
 
 def _run_session(client, nb, cells, pending, out, launch, cell_timeout, deadline) -> _Session:

@@ -4,7 +4,8 @@ with ``-vv``; without ``-v`` nothing is configured and these loggers say nothing
 and DEBUG only), so the grader's output is what it always was.
 
 At INFO: why a notebook's run stopped (a timeout, a dead kernel), the exit status and the end of
-the standard error of a kernel forked by a student's parent that failed, a parent that could not
+the standard error of a kernel forked by a student's parent that failed (the end of its standard
+error for a kernel started on its own), a parent that could not
 start or was lost (its notebooks then run in sandboxes of their own), a grading worker that died.
 At DEBUG: each notebook graded and how long it took, the bubblewrap command of each sandbox, the
 traceback of a notebook the grader could not run.
@@ -84,3 +85,33 @@ def forked_kernel_ended(session, parent) -> None:
     elif session.reason:
         log.info("the kernel stopped (%s); it ended with %s", printable(str(session.reason), 300),
                  printable(parent.death(), 1800))
+
+
+#: Where a kernel not forked by a parent writes its standard error with ``-v`` (in the notebook's
+#: scratch folder, beside the kernel's working folder, removed with it).
+OWN_KERNEL_STDERR = "kernel-stderr"
+
+
+def keeps_stderr() -> bool:
+    """Whether a kernel's standard error is kept to be logged (``-v``)."""
+    return logging.getLogger(f"{ROOT}.kernel").isEnabledFor(logging.INFO)
+
+
+def own_kernel_ended(session, stderr_path) -> None:
+    """Log the end of the standard error of a kernel started on its own (a sandbox of its own,
+    no sandbox, ``--run-as``) whose session stopped early, kept at ``stderr_path`` with ``-v``."""
+    from .exports import printable
+    from .parent import STDERR_TAIL
+
+    log = logging.getLogger(f"{ROOT}.kernel")
+    if not session.reason or not log.isEnabledFor(logging.INFO):
+        return
+    try:
+        with open(stderr_path, "rb") as f:
+            f.seek(max(0, f.seek(0, 2) - STDERR_TAIL))
+            text = f.read(STDERR_TAIL).decode("utf-8", "replace")
+    except OSError:
+        text = ""
+    tail = " | ".join(line.strip() for line in text.splitlines() if line.strip())[-STDERR_TAIL:]
+    log.info("the kernel stopped (%s); %s", printable(str(session.reason), 300),
+             printable(f"its standard error: {tail}" if tail else "nothing on its standard error", 1800))
