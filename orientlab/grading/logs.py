@@ -101,7 +101,7 @@ def own_kernel_ended(session, stderr_path) -> None:
     """Log the end of the standard error of a kernel started on its own (a sandbox of its own,
     no sandbox, ``--run-as``) whose session stopped early, kept at ``stderr_path`` with ``-v``."""
     from .exports import printable
-    from .parent import STDERR_TAIL
+    from .parent import STDERR_TAIL, stderr_words
 
     log = logging.getLogger(f"{ROOT}.kernel")
     if not session.reason or not log.isEnabledFor(logging.INFO):
@@ -112,6 +112,6 @@ def own_kernel_ended(session, stderr_path) -> None:
             text = f.read(STDERR_TAIL).decode("utf-8", "replace")
     except OSError:
         text = ""
-    tail = " | ".join(line.strip() for line in text.splitlines() if line.strip())[-STDERR_TAIL:]
+    tail = stderr_words(text)
     log.info("the kernel stopped (%s); %s", printable(str(session.reason), 300),
              printable(f"its standard error: {tail}" if tail else "nothing on its standard error", 1800))

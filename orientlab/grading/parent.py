@@ -252,6 +252,12 @@ def serve(commands, answers, source: str, workdir: str) -> None:
             say({"error": f"{type(exc).__name__}: {exc}"[:300]})
 
 
+def stderr_words(text: str) -> str:
+    """The end of what a kernel wrote to its standard error, as one line: its non-empty lines
+    joined by " | ", the last :data:`STDERR_TAIL` characters."""
+    return " | ".join(line.strip() for line in text.splitlines() if line.strip())[-STDERR_TAIL:]
+
+
 def _stderr_tail() -> str:
     try:
         with open(KERNEL_STDERR, "rb") as f:
@@ -314,9 +320,9 @@ def _command(op, msg, kernel, status, say, source, workdir):
 
 def warm_up() -> None:
     """Draw (and close) one labelled figure, so that each kernel finds what matplotlib builds on
-    its first 3D figure with text already built: the font lookups, the mathtext parser, the text
-    layout caches (a tenth of a second of each notebook).  No figure is left open; nothing of it
-    is written anywhere."""
+    its first 3D figure with text already built: the font lookups and the mathtext grammar.  No
+    figure and no file is left open (the fonts and the parsed labels that hold them are let go);
+    nothing of it is written anywhere."""
     try:
         import gc
 
@@ -544,8 +550,7 @@ class Parent:
                 how = f"killed by signal {-code}"
         else:
             how = f"exit status {code}"
-        tail = " | ".join(line.strip() for line in str(answer.get("stderr", "")).splitlines()
-                          if line.strip())[-STDERR_TAIL:]
+        tail = stderr_words(str(answer.get("stderr", "")))
         return f"{how}; its standard error: {tail}" if tail else f"{how}; nothing on its standard error"
 
     def stop(self) -> None:
